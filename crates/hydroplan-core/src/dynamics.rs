@@ -1,0 +1,346 @@
+//! Linkage dynamics T = M(θ)θ̈ + C(θ, θ̇) + G(θ), eq. (2.1), by the recursive Newton–Euler method
+//! on the serial chain read from the URDF (friction F(θ̇) is neglected, as in the thesis).
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::kinematics::Joints;
+
+/// Mass properties of one rigid body in its own frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    /// Mass m (kg).
+    pub mass: f64,
+    /// Centre of mass c in the link frame (m).
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, link-frame axes (kg m²).
+    pub inertia: Matrix3<f64>,
+}
+
+impl Body {
+    /// A massless body.
+    pub fn zero() -> Self {
+        Self { mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() }
+    }
+
+    /// A point mass at `at`.
+    pub fn point(mass: f64, at: Vector3<f64>) -> Self {
+        Self { mass, com: at, inertia: Matrix3::zeros() }
+    }
+
+    /// This body seen from a frame in which its own frame sits at `pose` (rotation + offset).
+    pub fn transformed(&self, pose: &Isometry3<f64>) -> Self {
+        let r = pose.rotation.to_rotation_matrix();
+        Self { mass: self.mass, com: pose * nalgebra::Point3::from(self.com).coords, inertia: r * self.inertia * r.transpose() }
+    }
+
+    /// The rigid union of two bodies (parallel-axis theorem).
+    pub fn combined(&self, other: &Body) -> Self {
+        let m = self.mass + other.mass;
+        if m <= 0.0 {
+            return Body::zero();
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / m;
+        let shift = |b: &Body| {
+            let d = b.com - com;
+            b.inertia + b.mass * (Matrix3::identity() * d.dot(&d) - d * d.transpose())
+        };
+        Self { mass: m, com, inertia: shift(self) + shift(other) }
+    }
+}
+
+/// One revolute joint of the chain: its fixed placement in the parent link and its axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJoint {
+    /// URDF joint name.
+    pub name: String,
+    /// Pose of the joint frame in the parent link frame (URDF `<origin>`).
+    pub parent_from_joint: Isometry3<f64>,
+    /// Unit rotation axis in the joint frame (URDF `<axis>`).
+    pub axis: Vector3<f64>,
+}
+
+/// A fixed (non-moving) link hanging off a moving one, kept for drawing and for the end-effector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedLink {
+    /// URDF link name.
+    pub name: String,
+    /// Index of the moving link it is attached to (`None` = the base).
+    pub parent: Option<usize>,
+    /// Its pose in that link's frame.
+    pub parent_from_link: Isometry3<f64>,
+}
+
+/// The serial chain of the URDF: moving links (fixed children merged in) and their joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// Joints from the base outwards (swing, boom, stick).
+    pub joints: Vec<ChainJoint>,
+    /// URDF names of the moving links, one per joint.
+    pub link_names: Vec<String>,
+    /// Mass properties of each moving link, fixed children merged in.
+    pub bodies: Vec<Body>,
+    /// Fixed links (base and end-effector among them), for drawing.
+    pub fixed: Vec<FixedLink>,
+    /// Gravity vector in the base frame (m/s²).
+    pub gravity: Vector3<f64>,
+}
+
+/// Why a URDF could not be read as the machine's chain.
+pub type ChainError = String;
+
+fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let rot = Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
+    Isometry3::from_parts(Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]), UnitQuaternion::from_rotation_matrix(&rot))
+}
+
+fn body_of(i: &urdf_rs::Inertial) -> Body {
+    let t = &i.inertia;
+    let inertia = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+    Body { mass: i.mass.value, com: Vector3::zeros(), inertia }.transformed(&pose_of(&i.origin))
+}
+
+impl Chain {
+    /// Reads the serial chain from `root` outwards: every revolute/continuous joint becomes a
+    /// chain joint, every fixed joint's child is merged into its parent (URDF semantics).
+    pub fn from_urdf(robot: &urdf_rs::Robot, root: &str, gravity: Vector3<f64>) -> Result<Self, ChainError> {
+        let mut chain = Chain { joints: vec![], link_names: vec![], bodies: vec![], fixed: vec![], gravity };
+        chain.fixed.push(FixedLink { name: root.to_string(), parent: None, parent_from_link: Isometry3::identity() });
+        if !robot.links.iter().any(|l| l.name == root) {
+            return Err(format!("no link named '{root}'"));
+        }
+        // Walk: the current moving link index (None = base) and the pose of the current link in it.
+        let mut current = root.to_string();
+        let mut moving: Option<usize> = None;
+        let mut in_moving = Isometry3::identity();
+        loop {
+            let children: Vec<&urdf_rs::Joint> = robot.joints.iter().filter(|j| j.parent.link == current).collect();
+            let joint = match children.as_slice() {
+                [] => break,
+                [j] => *j,
+                _ => return Err(format!("link '{current}' has {} child joints; the machine must be a serial chain", children.len())),
+            };
+            let child = joint.child.link.clone();
+            let link = robot.links.iter().find(|l| l.name == child).ok_or_else(|| format!("joint '{}' names missing link '{child}'", joint.name))?;
+            let origin = pose_of(&joint.origin);
+            match joint.joint_type {
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    let a = Vector3::new(joint.axis.xyz[0], joint.axis.xyz[1], joint.axis.xyz[2]);
+                    let norm = a.norm();
+                    if !(norm > 0.0) {
+                        return Err(format!("joint '{}' has a zero axis", joint.name));
+                    }
+                    chain.joints.push(ChainJoint { name: joint.name.clone(), parent_from_joint: in_moving * origin, axis: a / norm });
+                    chain.link_names.push(child.clone());
+                    chain.bodies.push(body_of(&link.inertial));
+                    moving = Some(chain.bodies.len() - 1);
+                    in_moving = Isometry3::identity();
+                }
+                urdf_rs::JointType::Fixed => {
+                    in_moving *= origin;
+                    let b = body_of(&link.inertial).transformed(&in_moving);
+                    match moving {
+                        Some(i) => chain.bodies[i] = chain.bodies[i].combined(&b),
+                        None => {} // mass fixed to the ground carries no joint load
+                    }
+                    chain.fixed.push(FixedLink { name: child.clone(), parent: moving, parent_from_link: in_moving });
+                }
+                ref other => return Err(format!("joint '{}' is {other:?}; only revolute, continuous and fixed joints are supported", joint.name)),
+            }
+            current = child;
+        }
+        Ok(chain)
+    }
+
+    /// Pose of the frame of moving link `i` in its parent's frame at joint angle q.
+    fn parent_from_child(&self, i: usize, q: f64) -> Isometry3<f64> {
+        let j = &self.joints[i];
+        let rot = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), q);
+        j.parent_from_joint * Isometry3::from_parts(Translation3::identity(), rot)
+    }
+
+    /// World poses of the moving links for joint angles q (base frame = world).
+    pub fn world_from_moving(&self, q: &Joints) -> Vec<Isometry3<f64>> {
+        let mut out = Vec::with_capacity(self.joints.len());
+        let mut world_from_parent = Isometry3::identity();
+        for i in 0..self.joints.len() {
+            world_from_parent *= self.parent_from_child(i, q[i]);
+            out.push(world_from_parent);
+        }
+        out
+    }
+
+    /// World pose of every URDF link in the chain (moving and fixed), by name.
+    pub fn world_from_links(&self, q: &Joints) -> Vec<(String, Isometry3<f64>)> {
+        let moving = self.world_from_moving(q);
+        let mut out: Vec<(String, Isometry3<f64>)> = self.link_names.iter().cloned().zip(moving.iter().copied()).collect();
+        for f in &self.fixed {
+            let base = f.parent.map_or(Isometry3::identity(), |i| moving[i]);
+            out.push((f.name.clone(), base * f.parent_from_link));
+        }
+        out
+    }
+
+    /// Pose of the named fixed link in its moving parent's frame, with that parent's index.
+    pub fn fixed_link(&self, name: &str) -> Option<&FixedLink> {
+        self.fixed.iter().find(|f| f.name == name)
+    }
+
+    /// This chain carrying a point mass at the origin of fixed link `at` (the payload).
+    pub fn with_point_mass(&self, mass: f64, at: &str) -> Option<Self> {
+        let f = self.fixed_link(at)?;
+        let i = f.parent?;
+        let mut c = self.clone();
+        c.bodies[i] = c.bodies[i].combined(&Body::point(mass, f.parent_from_link.translation.vector));
+        Some(c)
+    }
+
+    /// Joint torques for θ, θ̇, θ̈ with gravity scaled by `gravity_scale` (1 = real, 0 = none),
+    /// eq. (2.1) by recursive Newton–Euler (Luh, Walker and Paul 1980).
+    pub fn inverse_dynamics(&self, q: &Joints, qd: &Joints, qdd: &Joints, gravity_scale: f64) -> Joints {
+        const N: usize = 3;
+        debug_assert_eq!(self.joints.len(), N);
+        let mut w = [Vector3::zeros(); N];
+        let mut wd = [Vector3::zeros(); N];
+        let mut vd = [Vector3::zeros(); N];
+        let mut rot = [Matrix3::identity(); N];
+        let mut pos = [Vector3::zeros(); N];
+        // The base accelerates upwards at g instead of gravity pulling every link down.
+        let (mut w_p, mut wd_p, mut vd_p) = (Vector3::zeros(), Vector3::zeros(), -self.gravity * gravity_scale);
+        for i in 0..N {
+            let iso = self.parent_from_child(i, q[i]);
+            let r = iso.rotation.to_rotation_matrix().into_inner();
+            let p = iso.translation.vector;
+            let rt = r.transpose();
+            let a = self.joints[i].axis;
+            let w_in = rt * w_p;
+            w[i] = w_in + a * qd[i];
+            wd[i] = rt * wd_p + w_in.cross(&(a * qd[i])) + a * qdd[i];
+            vd[i] = rt * (vd_p + wd_p.cross(&p) + w_p.cross(&w_p.cross(&p)));
+            rot[i] = r;
+            pos[i] = p;
+            (w_p, wd_p, vd_p) = (w[i], wd[i], vd[i]);
+        }
+        let mut tau = [0.0; N];
+        let (mut f_c, mut n_c) = (Vector3::zeros(), Vector3::zeros()); // force/moment from the child
+        for i in (0..N).rev() {
+            let b = &self.bodies[i];
+            let vdc = vd[i] + wd[i].cross(&b.com) + w[i].cross(&w[i].cross(&b.com));
+            let f_i = vdc * b.mass;
+            let n_i = b.inertia * wd[i] + w[i].cross(&(b.inertia * w[i]));
+            let (f_child, n_child, p_child) = if i + 1 < N {
+                (rot[i + 1] * f_c, rot[i + 1] * n_c, pos[i + 1])
+            } else {
+                (Vector3::zeros(), Vector3::zeros(), Vector3::zeros())
+            };
+            let f = f_child + f_i;
+            let n = n_i + n_child + b.com.cross(&f_i) + p_child.cross(&f_child);
+            tau[i] = n.dot(&self.joints[i].axis);
+            f_c = f;
+            n_c = n;
+        }
+        tau
+    }
+
+    /// Joint-space mass matrix M(θ) of eq. (2.1), column by column from unit accelerations.
+    pub fn mass_matrix(&self, q: &Joints) -> [[f64; 3]; 3] {
+        let mut m = [[0.0; 3]; 3];
+        for j in 0..3 {
+            let mut e = [0.0; 3];
+            e[j] = 1.0;
+            let col = self.inverse_dynamics(q, &[0.0; 3], &e, 0.0);
+            for i in 0..3 {
+                m[i][j] = col[i];
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn chain() -> Chain {
+        let robot = urdf_rs::read_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/cat215b/cat215b.urdf")).unwrap();
+        Chain::from_urdf(&robot, "base_link", Vector3::new(0.0, 0.0, -9.80665)).unwrap()
+    }
+
+    /// Kinetic + potential energy of the chain, computed independently of the recursion.
+    fn energy(c: &Chain, q: &Joints, qd: &Joints) -> f64 {
+        let h = 1e-6;
+        let poses = c.world_from_moving(q);
+        let mut e = 0.0;
+        for (i, b) in c.bodies.iter().enumerate() {
+            // velocity of the centre of mass and angular velocity by finite differences of poses
+            let mut qp = *q;
+            for j in 0..3 {
+                qp[j] += qd[j] * h;
+            }
+            let next = c.world_from_moving(&qp)[i];
+            let com_now = poses[i] * nalgebra::Point3::from(b.com);
+            let com_next = next * nalgebra::Point3::from(b.com);
+            let v = (com_next - com_now) / h;
+            let dr = next.rotation * poses[i].rotation.inverse();
+            let w = dr.scaled_axis() / h;
+            let r = poses[i].rotation.to_rotation_matrix();
+            let iw = r * b.inertia * r.transpose();
+            e += 0.5 * b.mass * v.dot(&v) + 0.5 * w.dot(&(iw * w)) - b.mass * c.gravity.dot(&com_now.coords);
+        }
+        e
+    }
+
+    #[test]
+    fn power_balance_torque_times_velocity_is_energy_rate() {
+        // Σ τ_i θ̇_i = dE/dt along any motion: checks frames, inertias and gravity at once.
+        let c = chain().with_point_mass(500.0, "end_effector").unwrap();
+        let (q, qd, qdd) = ([0.3, 0.2, -1.4], [0.5, -0.3, 0.4], [0.8, 0.6, -1.1]);
+        let tau = c.inverse_dynamics(&q, &qd, &qdd, 1.0);
+        let power: f64 = (0..3).map(|i| tau[i] * qd[i]).sum();
+        let dt = 1e-5;
+        let step = |s: f64| {
+            let qs: Joints = std::array::from_fn(|i| q[i] + qd[i] * s + 0.5 * qdd[i] * s * s);
+            let qds: Joints = std::array::from_fn(|i| qd[i] + qdd[i] * s);
+            energy(&c, &qs, &qds)
+        };
+        let de = (step(dt) - step(-dt)) / (2.0 * dt);
+        assert_relative_eq!(power, de, max_relative = 2e-3);
+    }
+
+    #[test]
+    fn static_boom_torque_equals_moment_of_weights() {
+        let c = chain();
+        let q = [0.0, 0.3, -1.2];
+        let tau = c.inverse_dynamics(&q, &[0.0; 3], &[0.0; 3], 1.0);
+        // Moment about the boom pin of boom + stick(+grapple) weights, by hand from world poses.
+        let poses = c.world_from_moving(&q);
+        let pin = poses[1].translation.vector;
+        let axis = poses[1].rotation * c.joints[1].axis;
+        let mut moment = 0.0;
+        for i in 1..3 {
+            let com = poses[i] * nalgebra::Point3::from(c.bodies[i].com);
+            let r = com.coords - pin;
+            moment += r.cross(&(c.gravity * c.bodies[i].mass)).dot(&axis);
+        }
+        // The actuator must supply the opposite of the weights' moment.
+        assert_relative_eq!(tau[1], -moment, max_relative = 1e-10);
+        assert!(tau[1] > 0.0, "holding the boom up needs positive boom torque");
+    }
+
+    #[test]
+    fn mass_matrix_is_symmetric_positive_definite() {
+        let c = chain();
+        let m = c.mass_matrix(&[0.1, 0.4, -1.0]);
+        let mm = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+        assert_relative_eq!(mm, mm.transpose(), epsilon = 1e-6);
+        assert!(mm.cholesky().is_some());
+    }
+
+    #[test]
+    fn urdf_chain_has_three_joints_and_the_grapple_merged_into_the_stick() {
+        let c = chain();
+        assert_eq!(c.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["swing", "boom", "stick"]);
+        assert_relative_eq!(c.bodies[2].mass, 900.0 + 800.0);
+        assert!(c.fixed_link("end_effector").is_some());
+    }
+}

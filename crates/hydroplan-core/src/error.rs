@@ -1,0 +1,51 @@
+//! The planner's one error type: every way a request, a machine file or a preset can be wrong.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the core; the `Display` of each variant says what to change.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A Cartesian knot lies outside the arm's reach (inverse kinematics, eq. A.6).
+    #[error("knot {knot} at ({:.3}, {:.3}, {:.3}) m is unreachable: {reason}; move it closer to the machine", point[0], point[1], point[2])]
+    Unreachable { knot: usize, point: [f64; 3], reason: String },
+    /// A joint angle lies outside its limits (Table A.1).
+    #[error("knot {knot}: {joint} angle {value:.2} deg is outside its limits {min:.1} .. {max:.1} deg; move the knot")]
+    JointLimit { knot: usize, joint: &'static str, value: f64, min: f64, max: f64 },
+    /// The path has fewer than two knots.
+    #[error("a path needs at least 2 knots, this one has {count}; add knots")]
+    TooFewKnots { count: usize },
+    /// Two consecutive knots coincide, so the interval between them carries no motion.
+    #[error("knots {first} and {second} are the same point; delete one of them")]
+    DuplicateKnot { first: usize, second: usize },
+    /// A number in the request is NaN or infinite.
+    #[error("{what} is not a finite number ({value}); give a real value")]
+    NotFinite { what: String, value: f64 },
+    /// The payload is negative.
+    #[error("payload {payload_kg} kg is negative; give 0 kg or more")]
+    NegativePayload { payload_kg: f64 },
+    /// Holding the payload somewhere on the path needs more than the relief pressure.
+    #[error("payload too heavy: near knot {knot} the {actuator} needs {pressure_mpa:.1} MPa just to hold it, above the {relief_mpa:.1} MPa relief; lighten the payload or bring the path closer")]
+    PayloadTooHeavy { knot: usize, actuator: &'static str, pressure_mpa: f64, relief_mpa: f64 },
+    /// An option of the request is out of range.
+    #[error("option {name} = {value} is invalid: {reason}")]
+    BadOption { name: &'static str, value: f64, reason: &'static str },
+    /// A file could not be read or written.
+    #[error("{}: {msg}", path.display())]
+    Io { path: PathBuf, msg: String },
+    /// A preset file is malformed (TOML syntax, unknown key, wrong type).
+    #[error("{}:{line}:{column}: {msg}", path.display())]
+    Preset { path: PathBuf, line: usize, column: usize, msg: String },
+    /// A machine description (URDF or hydraulics file) is malformed or inconsistent.
+    #[error("machine file {}: {msg}", path.display())]
+    Machine { path: PathBuf, msg: String },
+    /// No feasible motion exists along this path (every timing breaks a constraint).
+    #[error("no feasible timing for this path: {reason}")]
+    Infeasible { reason: String },
+    /// The run was cancelled by the caller.
+    #[error("planning cancelled")]
+    Cancelled,
+}
+
+/// Shorthand used across the core.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

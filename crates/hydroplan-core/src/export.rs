@@ -1,0 +1,138 @@
+//! Exports of a plan: CSV (one row per sample) and JSON (summary + columns by name).
+
+use std::io::Write;
+
+use serde_json::{Map, Value, json};
+
+use crate::planner::{Plan, Sample};
+
+/// CSV column names, in order (the project's export contract).
+pub const CSV_COLUMNS: [&str; 33] = [
+    "t_s",
+    "swing_deg",
+    "boom_deg",
+    "stick_deg",
+    "swing_vel_deg_s",
+    "boom_vel_deg_s",
+    "stick_vel_deg_s",
+    "swing_acc_deg_s2",
+    "boom_acc_deg_s2",
+    "stick_acc_deg_s2",
+    "swing_torque_nm",
+    "boom_torque_nm",
+    "stick_torque_nm",
+    "x_m",
+    "y_m",
+    "z_m",
+    "q_swing_lpm",
+    "q_boom_lpm",
+    "q_stick_lpm",
+    "q_pump_lpm",
+    "p1_mpa",
+    "p2_mpa",
+    "spool_swing",
+    "spool_boom",
+    "spool_stick",
+    "k1",
+    "k2",
+    "k",
+    // Beyond the contract's 28: useful for the gauges, after it so readers by position still work.
+    "q_available_lpm",
+    "q_need_lpm",
+    "p_stick_supply_mpa",
+    "within_relief",
+    "knot",
+];
+
+const LPM: f64 = 60_000.0;
+
+/// The values of one sample in `CSV_COLUMNS` order (degrees, L/min, MPa as the names say).
+pub fn row(s: &Sample, knot: Option<usize>) -> [f64; 33] {
+    let d = |v: f64| v.to_degrees();
+    let h = &s.hydraulics;
+    [
+        s.t,
+        d(s.state.pos[0]),
+        d(s.state.pos[1]),
+        d(s.state.pos[2]),
+        d(s.state.vel[0]),
+        d(s.state.vel[1]),
+        d(s.state.vel[2]),
+        d(s.state.acc[0]),
+        d(s.state.acc[1]),
+        d(s.state.acc[2]),
+        s.torque[0],
+        s.torque[1],
+        s.torque[2],
+        s.xyz[0],
+        s.xyz[1],
+        s.xyz[2],
+        s.q_desired[0] * LPM,
+        s.q_desired[1] * LPM,
+        s.q_desired[2] * LPM,
+        h.q_pump * LPM,
+        h.p1 / 1e6,
+        h.p2 / 1e6,
+        h.valves[0].spool,
+        h.valves[1].spool,
+        h.valves[2].spool,
+        h.k1,
+        h.k2,
+        h.k,
+        h.q_available * LPM,
+        h.q_need * LPM,
+        h.p_stick_supply / 1e6,
+        if h.within_relief { 1.0 } else { 0.0 },
+        knot.map_or(-1.0, |k| k as f64),
+    ]
+}
+
+fn knot_index(plan: &Plan, t: f64) -> Option<usize> {
+    plan.knot_times().iter().position(|kt| (kt - t).abs() < 1e-9)
+}
+
+/// Writes the plan's samples as CSV with a header row.
+pub fn write_csv(plan: &Plan, mut w: impl Write) -> std::io::Result<()> {
+    writeln!(w, "{}", CSV_COLUMNS.join(","))?;
+    for s in plan.samples() {
+        let r = row(s, knot_index(plan, s.t));
+        let cells: Vec<String> = r.iter().enumerate().map(|(i, v)| if i >= 31 { format!("{v}") } else { format!("{v:.9}") }).collect();
+        writeln!(w, "{}", cells.join(","))?;
+    }
+    Ok(())
+}
+
+/// The plan as JSON: summary fields and `samples` as the CSV columns by name.
+pub fn to_json(plan: &Plan) -> Value {
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(plan.samples().len()); CSV_COLUMNS.len()];
+    for s in plan.samples() {
+        for (c, v) in row(s, knot_index(plan, s.t)).iter().enumerate() {
+            cols[c].push(*v);
+        }
+    }
+    let mut samples = Map::new();
+    for (name, col) in CSV_COLUMNS.iter().zip(cols) {
+        samples.insert((*name).to_string(), json!(col));
+    }
+    json!({
+        "motion_time_s": plan.duration(),
+        "start_time_s": plan.start_time_s,
+        "v0_lower_bound_s": plan.v0_lower_bound,
+        "lambda_v0": plan.lambda_v0,
+        "intervals_s": plan.intervals(),
+        "knot_times_s": plan.knot_times(),
+        "payload_kg": plan.payload_kg,
+        "knots_xyz_m": plan.knots_xyz,
+        "knots_joint_deg": plan.knots_joint.iter().map(|q| q.map(f64::to_degrees)).collect::<Vec<_>>(),
+        "runs": plan.runs.iter().map(|r| json!({
+            "start_time_s": r.start_time_s,
+            "final_time_s": r.final_time_s,
+            "evaluations": r.evaluations,
+            "converged": r.converged,
+        })).collect::<Vec<_>>(),
+        "lambda_method": plan.lambda_method.name(),
+        "planning_ms": plan.planning_ms,
+        "history": plan.history.iter().map(|h| json!({"run": h.run, "evaluation": h.evaluation, "best_time_s": h.best_time_s})).collect::<Vec<_>>(),
+        "samples": Value::Object(samples),
+    })
+}

@@ -1,0 +1,356 @@
+//! Steady-state hydraulic model of Sec. 3.2.1: torque-limited pumps Q = f(P1 + P2) (3.23),
+//! open-centre valves (3.12)–(3.22), boom on pump 1, swing then stick in series priority on
+//! pump 2 (3.25)–(3.46).
+//!
+//! Ours, not the thesis's: each valve is solved with a bracketing root finder on the spool
+//! displacement (not fixed spool increments), and the two lines are coupled consistently
+//! through the one swash plate (a root on the common pump flow Q, not the previous instant's Q).
+
+use crate::actuator::{Cylinder, Demand, SwingMotor};
+
+/// A piecewise-linear table y(x), clamped at its ends (Fig. 3.3, Fig. 3.5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Table {
+    /// Builds a table from (x, y) points with strictly increasing x; `None` if they are not.
+    pub fn new(points: &[[f64; 2]]) -> Option<Self> {
+        if points.len() < 2 || points.windows(2).any(|w| !(w[1][0] > w[0][0])) || points.iter().flatten().any(|v| !v.is_finite()) {
+            return None;
+        }
+        Some(Self { x: points.iter().map(|p| p[0]).collect(), y: points.iter().map(|p| p[1]).collect() })
+    }
+
+    /// Linear interpolation, clamped outside the table.
+    pub fn eval(&self, x: f64) -> f64 {
+        let n = self.x.len();
+        if x <= self.x[0] {
+            return self.y[0];
+        }
+        if x >= self.x[n - 1] {
+            return self.y[n - 1];
+        }
+        let i = self.x.partition_point(|&xi| xi <= x) - 1;
+        let t = (x - self.x[i]) / (self.x[i + 1] - self.x[i]);
+        self.y[i] + t * (self.y[i + 1] - self.y[i])
+    }
+
+    /// The tabulated points.
+    pub fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.x.iter().copied().zip(self.y.iter().copied())
+    }
+
+    /// Whether y never rises with x.
+    pub fn non_increasing(&self) -> bool {
+        self.y.windows(2).all(|w| w[1] <= w[0])
+    }
+
+    /// Whether y never falls with x.
+    pub fn non_decreasing(&self) -> bool {
+        self.y.windows(2).all(|w| w[1] >= w[0])
+    }
+}
+
+/// Pump flow versus the pressure sum, Q = f(P1 + P2), eq. (3.23) and Fig. 3.3 (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PumpCurve {
+    /// Q (m³/s) versus P1 + P2 (Pa).
+    pub table: Table,
+}
+
+impl PumpCurve {
+    /// Available flow of each pump at pressure sum `p_sum` (Pa), eq. (3.23).
+    pub fn flow(&self, p_sum: f64) -> f64 {
+        self.table.eval(p_sum)
+    }
+
+    /// Q_max: the flow at zero pressure, used for the lower bound V0 (3.50).
+    pub fn max_flow(&self) -> f64 {
+        self.table.eval(0.0)
+    }
+}
+
+/// Orifice areas of one open-centre spool valve versus spool displacement, Fig. 3.5 (m²).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Valve {
+    /// Inlet a_i(x), pump to actuator.
+    pub inlet: Table,
+    /// Outlet a_o(x), actuator to tank.
+    pub outlet: Table,
+    /// Open-centre bypass a_e(x).
+    pub bypass: Table,
+    /// Displacement at which both the inlet and the outlet have begun to open (end of dead band).
+    pub open_at: f64,
+}
+
+/// Steady state of one valve and its actuator: the spool and the pressures about it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ValveState {
+    /// Spool displacement x, 0 neutral … 1 fully open.
+    pub spool: f64,
+    /// Pressure upstream of the valve (Pa): P1, P2 or the stick valve's P.
+    pub p_supply: f64,
+    /// Actuator inlet line pressure P_i (Pa); the holding pressure when still.
+    pub p_in: f64,
+    /// Actuator outlet line pressure P_o (Pa).
+    pub p_out: f64,
+    /// Flow through the open centre to the next valve or tank, Q_e (m³/s).
+    pub q_bypass: f64,
+}
+
+/// Convergence rule for the `roots` crate's Brent solver: x and y tolerances, iteration cap.
+struct Tol {
+    x: f64,
+    y: f64,
+}
+
+impl roots::Convergency<f64> for Tol {
+    fn is_root_found(&mut self, y: f64) -> bool {
+        y.abs() < self.y
+    }
+    fn is_converged(&mut self, a: f64, b: f64) -> bool {
+        (a - b).abs() < self.x
+    }
+    fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
+        iter >= 200
+    }
+}
+
+/// Brent's method on a bracket [a, b]; `None` when f does not change sign or does not converge.
+pub(crate) fn brent(a: f64, b: f64, f: impl FnMut(f64) -> f64, x_tol: f64, y_tol: f64) -> Option<f64> {
+    roots::find_root_brent(a, b, f, &mut Tol { x: x_tol, y: y_tol }).ok()
+}
+
+impl Valve {
+    /// Supply, inlet and outlet pressures needed at spool x: eqs. (3.20)–(3.22) / (3.40)–(3.46).
+    ///
+    /// Ours: an overrunning load that would pull the inlet below tank pressure is clamped there
+    /// (the line would cavitate; the meter-out orifice holds the load back).
+    fn pressures(&self, d: &Demand, x: f64, k: f64, p_tank: f64) -> (f64, f64, f64) {
+        let (ai, ao) = (self.inlet.eval(x), self.outlet.eval(x));
+        let p_out = p_tank + (d.q_out / (k * ao)).powi(2);
+        let p_in = (d.p_load + d.area_ratio * p_out).max(p_tank);
+        let p_s = p_in + (d.q_in / (k * ai)).powi(2);
+        (p_s, p_in, p_out)
+    }
+
+    /// Solves Q_supply = Q_i + Q_e, eq. (3.12)/(3.25)/(3.31), for the spool displacement, with
+    /// the open centre discharging to `p_down` (tank, or the next valve in series).
+    ///
+    /// A supply no larger than the actuator's inflow opens the spool fully (it saturates).
+    pub fn solve(&self, d: &Demand, q_supply: f64, p_down: f64, k: f64, p_tank: f64) -> ValveState {
+        if !d.moving || d.q_in <= 0.0 {
+            // Neutral spool: the load is held by the closed valve, all flow goes through the centre.
+            let a_e = self.bypass.eval(0.0);
+            let p_supply = p_down + (q_supply / (k * a_e)).powi(2);
+            return ValveState { spool: 0.0, p_supply, p_in: d.p_hold, p_out: p_tank, q_bypass: q_supply };
+        }
+        let state_at = |x: f64| {
+            let (p_s, p_in, p_out) = self.pressures(d, x, k, p_tank);
+            let q_e = k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt();
+            ValveState { spool: x, p_supply: p_s, p_in, p_out, q_bypass: q_e }
+        };
+        if q_supply <= d.q_in {
+            return state_at(1.0);
+        }
+        let lo = self.open_at + 1e-9;
+        let residual = |x: f64| {
+            let s = state_at(x);
+            s.q_bypass + d.q_in - q_supply
+        };
+        if residual(lo) <= 0.0 {
+            return state_at(lo);
+        }
+        let x = brent(lo, 1.0, residual, 1e-12, 1e-13 * q_supply.max(1e-6)).unwrap_or(1.0);
+        state_at(x)
+    }
+}
+
+/// The whole circuit of Fig. 3.1: pumps, three valves, three actuators (SI units throughout).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hydraulics {
+    /// Orifice coefficient k of eq. (2.10).
+    pub k: f64,
+    /// Tank pressure P_e (Pa).
+    pub p_tank: f64,
+    /// Pump flow limit curve, eq. (3.23).
+    pub pump: PumpCurve,
+    /// Main relief pressure (Pa): P1, P2 and cylinder lines.
+    pub main_relief: f64,
+    /// Swing motor and gear.
+    pub swing: SwingMotor,
+    /// Boom cylinder(s).
+    pub boom: Cylinder,
+    /// Stick cylinder.
+    pub stick: Cylinder,
+    /// Valves for swing, boom, stick.
+    pub valves: [Valve; 3],
+}
+
+/// What the three actuators ask at one instant (index 0 swing, 1 boom, 2 stick).
+pub type CircuitDemand = [Demand; 3];
+
+/// Steady operating point of the circuit at one instant, with the scaling factors of Sec. 3.2.1.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OperatingPoint {
+    /// Flow each pump delivers (m³/s); equals the available flow when the demand is met.
+    pub q_pump: f64,
+    /// Flow the pumps could deliver at the pressures the motion needs, Q = f(P1 + P2) (m³/s).
+    pub q_available: f64,
+    /// Flow the motion needs of each pump: max(Q_boom, Q_swing + Q_stick) (m³/s).
+    pub q_need: f64,
+    /// Pump 1 pressure P1 (Pa).
+    pub p1: f64,
+    /// Pump 2 pressure P2 (Pa).
+    pub p2: f64,
+    /// Pressure between the swing and stick valves, P of eq. (3.28) (Pa).
+    pub p_stick_supply: f64,
+    /// Valve states, swing, boom, stick.
+    pub valves: [ValveState; 3],
+    /// Maximum availability factor k1, eqs. (3.8)–(3.10).
+    pub k1: f64,
+    /// Priority (interconnection) factor k2, eq. (3.11).
+    pub k2: f64,
+    /// k = k1 k2.
+    pub k: f64,
+    /// Whether every pressure is within its relief setting.
+    pub within_relief: bool,
+}
+
+/// k1 and k2 of Sec. 3.2.1 from the available flow and the desired flows: (k1, k2, k1·k2).
+///
+/// k1 scales all flows so none exceeds Q (3.8)–(3.10); k2 then scales them so the swing leaves
+/// the stick enough, Q − Q_sw ≥ Q_st (3.11).
+pub fn scaling_factors(q_available: f64, q_swing: f64, q_boom: f64, q_stick: f64) -> (f64, f64, f64) {
+    let worst = q_swing.max(q_boom).max(q_stick);
+    let k1 = if worst > q_available { q_available / worst } else { 1.0 };
+    let line2 = k1 * (q_swing + q_stick);
+    let k2 = if line2 > q_available { q_available / line2 } else { 1.0 };
+    (k1, k2, k1 * k2)
+}
+
+impl Hydraulics {
+    /// Pump 1 line at pump flow q: boom valve discharging to tank (Fig. 3.4).
+    fn line1(&self, d: &CircuitDemand, q: f64) -> ValveState {
+        self.valves[1].solve(&d[1], q, self.p_tank, self.k, self.p_tank)
+    }
+
+    /// Pump 2 line at pump flow q: swing valve first, its centre feeding the stick valve (Fig. 3.12).
+    fn line2(&self, d: &CircuitDemand, q: f64) -> (ValveState, ValveState) {
+        let q_stick_valve = (q - if d[0].moving { d[0].q_in } else { 0.0 }).max(0.0);
+        let stick = self.valves[2].solve(&d[2], q_stick_valve, self.p_tank, self.k, self.p_tank);
+        let swing = self.valves[0].solve(&d[0], q, stick.p_supply, self.k, self.p_tank);
+        (swing, stick)
+    }
+
+    /// Flow each pump must deliver for the desired motion: max(Q_bo, Q_sw + Q_st).
+    pub fn flow_needed(d: &CircuitDemand) -> f64 {
+        d[1].q_in.max(d[0].q_in + d[2].q_in)
+    }
+
+    /// Solves both lines at pump flow q; returns the states and the pressure sum P1 + P2.
+    fn lines(&self, d: &CircuitDemand, q: f64) -> ([ValveState; 3], f64) {
+        let boom = self.line1(d, q);
+        let (swing, stick) = self.line2(d, q);
+        let sum = boom.p_supply + swing.p_supply;
+        ([swing, boom, stick], sum)
+    }
+
+    /// Largest pressure-to-relief ratio over pump, line and motor pressures (≤ 1 is allowed).
+    fn relief_ratio(&self, v: &[ValveState; 3]) -> f64 {
+        let main = [v[1].p_supply, v[0].p_supply, v[2].p_supply, v[1].p_in, v[1].p_out, v[2].p_in, v[2].p_out]
+            .into_iter()
+            .fold(0.0f64, f64::max)
+            / self.main_relief;
+        let swing = v[0].p_in.max(v[0].p_out) / self.swing.relief;
+        main.max(swing)
+    }
+
+    /// Feasibility margin of one instant: ≤ 0 when the pumps can deliver the desired flows at the
+    /// pressures they need (k = 1) and every pressure is within relief; > 0 otherwise.
+    ///
+    /// With both lines solved at the needed flow, feasibility is Q_need ≤ f(P1 + P2): P1, P2 rise
+    /// with Q while f falls, so a consistent operating point exists iff this holds at Q_need.
+    pub fn margin(&self, d: &CircuitDemand) -> f64 {
+        let q_need = Self::flow_needed(d);
+        let (v, sum) = self.lines(d, q_need);
+        let flow = q_need / self.pump.flow(sum) - 1.0;
+        flow.max(self.relief_ratio(&v) - 1.0)
+    }
+
+    /// k = k1 k2 of Sec. 3.2.1 at one instant, from the flow available at the pressures the
+    /// desired motion needs (1 when the demand can be met).
+    pub fn k_factor(&self, d: &CircuitDemand) -> f64 {
+        let q_need = Self::flow_needed(d);
+        let (_, sum) = self.lines(d, q_need);
+        scaling_factors(self.pump.flow(sum), d[0].q_in, d[1].q_in, d[2].q_in).2
+    }
+
+    /// The consistent steady operating point for the demand: the common pump flow Q solving
+    /// Q = f(P1(Q) + P2(Q)) when the demand can be met, or the saturated state (spools fully
+    /// open where needed) with k < 1 when it cannot.
+    pub fn operating_point(&self, d: &CircuitDemand) -> OperatingPoint {
+        let q_need = Self::flow_needed(d);
+        let (v_need, sum_need) = self.lines(d, q_need);
+        let q_avail_need = self.pump.flow(sum_need);
+        let (k1, k2, k) = scaling_factors(q_avail_need, d[0].q_in, d[1].q_in, d[2].q_in);
+        let (q, v) = if q_need <= q_avail_need {
+            let q_max = self.pump.max_flow();
+            let q = brent(q_need, q_max, |q| q - self.pump.flow(self.lines(d, q).1), 1e-12, 1e-14).unwrap_or(q_need);
+            (q, self.lines(d, q).0)
+        } else {
+            (q_need, v_need)
+        };
+        OperatingPoint {
+            q_pump: q,
+            q_available: if q_need <= q_avail_need { q } else { q_avail_need },
+            q_need,
+            p1: v[1].p_supply,
+            p2: v[0].p_supply,
+            p_stick_supply: v[2].p_supply,
+            valves: v,
+            k1,
+            k2,
+            k,
+            within_relief: self.relief_ratio(&v_need) <= 1.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn table_interpolates_and_clamps() {
+        let t = Table::new(&[[0.0, 1.0], [1.0, 3.0], [3.0, 3.0]]).unwrap();
+        assert_relative_eq!(t.eval(-1.0), 1.0);
+        assert_relative_eq!(t.eval(0.5), 2.0);
+        assert_relative_eq!(t.eval(2.0), 3.0);
+        assert!(Table::new(&[[0.0, 1.0], [0.0, 2.0]]).is_none());
+    }
+
+    #[test]
+    fn k_factors_follow_3_8_to_3_11() {
+        // All demands met: k = 1.
+        assert_eq!(scaling_factors(3.0, 1.0, 2.0, 1.0), (1.0, 1.0, 1.0));
+        // Boom alone over the limit: k1 = Q / Q_bo, then the line-2 sum fits.
+        let (k1, k2, k) = scaling_factors(2.0, 0.5, 4.0, 0.5);
+        assert_relative_eq!(k1, 0.5);
+        assert_relative_eq!(k2, 1.0);
+        assert_relative_eq!(k, 0.5);
+        // Swing + stick over the limit (each alone within): k1 = 1, k2 = Q / (Q_sw + Q_st).
+        let (k1, k2, _) = scaling_factors(2.0, 1.5, 1.0, 1.5);
+        assert_relative_eq!(k1, 1.0);
+        assert_relative_eq!(k2, 2.0 / 3.0);
+        // k·max(Q_bo, Q_sw + Q_st) never exceeds Q.
+        for (q, a, b, c) in [(1.0, 2.0, 0.3, 0.9), (2.0, 0.1, 5.0, 3.0), (0.7, 0.7, 0.7, 0.7)] {
+            let (_, _, k) = scaling_factors(q, a, b, c);
+            assert!(k * f64::max(b, a + c) <= q * (1.0 + 1e-12));
+        }
+    }
+}

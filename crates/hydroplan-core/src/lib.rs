@@ -1,0 +1,43 @@
+//! Minimum-time trajectory planning for a hydraulic log loader under pump power limits, after
+//! M.-M. Dilimot, *Optimal Trajectory Planning for Hydraulic Manipulators with Power
+//! Limitations*, M.Sc. thesis, University of Manitoba, 1999.
+//!
+//! One module per concept of the thesis: [`kinematics`] (App. A), [`spline`] (Sec. 3.1.1,
+//! App. B), [`dynamics`] (eq. 2.1), [`actuator`] (eqs. 2.3–2.25), [`hydraulics`] (Sec. 3.2.1),
+//! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); plus
+//! [`machine`] loading, [`preset`] files, [`path`] re-sampling and [`export`].
+//!
+//! ```
+//! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
+//! let machine = Machine::bundled()?;
+//! let req = PlanRequest {
+//!     knots: Knots::Joint(vec![[0.0, -0.3, -1.9], [0.5, 0.0, -1.5], [1.0, 0.3, -1.0]]),
+//!     payload_kg: 0.0,
+//!     options: PlanOptions::default(),
+//! };
+//! let p = plan(&machine, &req, &Progress::none())?;
+//! assert!(p.duration() > 0.0);
+//! assert!(p.samples().iter().all(|s| s.hydraulics.k >= 1.0 - 1e-9));
+//! # Ok::<(), hydroplan_core::Error>(())
+//! ```
+
+pub mod actuator;
+pub mod dynamics;
+pub mod error;
+pub mod export;
+pub mod hydraulics;
+pub mod kinematics;
+pub mod machine;
+pub mod path;
+pub mod planner;
+pub mod preset;
+pub mod scaling;
+pub mod simplex;
+pub mod spline;
+
+pub use error::{Error, Result};
+pub use kinematics::{JOINT_NAMES, Joints};
+pub use machine::Machine;
+pub use planner::{Knots, LambdaMethod, Plan, PlanOptions, PlanRequest, Progress, ProgressEvent, Sample, evaluate, plan, resample_knots, validate};
+pub use preset::Preset;
+pub use spline::{JointState, Trajectory};

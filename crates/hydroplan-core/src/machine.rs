@@ -1,0 +1,354 @@
+//! The machine, loaded once from its files: the URDF (kinematics, inertias, visuals) and the
+//! hydraulics file (actuators, valves, pumps). Nothing physical is written in code.
+
+use std::collections::BTreeMap;
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+use crate::actuator::{Cylinder, SwingMotor};
+use crate::dynamics::Chain;
+use crate::error::{Error, Result};
+use crate::hydraulics::{Hydraulics, PumpCurve, Table, Valve};
+use crate::kinematics::{Joints, Kinematics, Limit};
+
+/// Name of the URDF link whose origin is the end-effector point (payload attachment).
+pub const END_EFFECTOR: &str = "end_effector";
+/// Name of the URDF root link: the base frame {x0, y0, z0} of Appendix A.
+pub const BASE: &str = "base_link";
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HydraulicsFile {
+    environment: EnvironmentFile,
+    fluid: FluidFile,
+    pump: PumpFile,
+    valves: BTreeMap<String, ValveFile>,
+    swing: SwingFile,
+    boom: CylinderFile,
+    stick: CylinderFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentFile {
+    gravity_m_s2: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FluidFile {
+    orifice_coefficient: f64,
+    tank_pressure_mpa: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PumpFile {
+    flow_vs_pressure_sum: Vec<[f64; 2]>,
+    main_relief_mpa: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ValveFile {
+    inlet_area_mm2: Vec<[f64; 2]>,
+    outlet_area_mm2: Vec<[f64; 2]>,
+    bypass_area_mm2: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SwingFile {
+    motor_displacement_cm3_rev: f64,
+    gear_ratio: f64,
+    relief_mpa: f64,
+    valve: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CylinderFile {
+    count: u32,
+    bore_mm: f64,
+    rod_mm: f64,
+    lp_m: f64,
+    lr_m: f64,
+    delta1_deg: f64,
+    delta2_deg: f64,
+    retracted_length_m: f64,
+    stroke_m: f64,
+    valve: String,
+}
+
+/// The log loader: kinematics (App. A), linkage dynamics (2.1) and hydraulics (Sec. 3.2.1).
+#[derive(Debug, Clone)]
+pub struct Machine {
+    /// Link parameters and joint limits of Table A.1, read from the URDF.
+    pub kinematics: Kinematics,
+    /// The URDF's serial chain with inertias, without payload.
+    pub chain: Chain,
+    /// Pumps, valves and actuators.
+    pub hydraulics: Hydraulics,
+    /// The parsed URDF (visual geometry for the app).
+    pub urdf: urdf_rs::Robot,
+    /// Where the URDF was read from (mesh paths are relative to it).
+    pub urdf_path: PathBuf,
+}
+
+fn machine_err(path: &Path, msg: impl Into<String>) -> Error {
+    Error::Machine { path: path.to_path_buf(), msg: msg.into() }
+}
+
+fn mpa(v: f64) -> f64 {
+    v * 1e6
+}
+
+impl Machine {
+    /// Loads `cat215b.urdf` and `hydraulics.toml` from a machine folder such as `assets/cat215b`.
+    pub fn load_dir(dir: impl AsRef<Path>) -> Result<Self> {
+        let dir = dir.as_ref();
+        Self::load(&dir.join("cat215b.urdf"), &dir.join("hydraulics.toml"))
+    }
+
+    /// The machine shipped with the project (`assets/cat215b` of the workspace).
+    pub fn bundled() -> Result<Self> {
+        Self::load_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/cat215b"))
+    }
+
+    /// Loads a machine from a URDF and a hydraulics file, checking that they describe the
+    /// swing–boom–stick arm of Appendix A and a usable circuit.
+    pub fn load(urdf_path: &Path, hydraulics_path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(urdf_path).map_err(|e| Error::Io { path: urdf_path.to_path_buf(), msg: e.to_string() })?;
+        let urdf = urdf_rs::read_from_string(&text).map_err(|e| machine_err(urdf_path, e.to_string()))?;
+        let htext = std::fs::read_to_string(hydraulics_path).map_err(|e| Error::Io { path: hydraulics_path.to_path_buf(), msg: e.to_string() })?;
+        let file: HydraulicsFile = toml::from_str(&htext).map_err(|e| {
+            let (line, column) = e.span().map(|s| crate::preset::line_col(&htext, s.start)).unwrap_or((0, 0));
+            machine_err(hydraulics_path, format!("line {line}, column {column}: {}", e.message()))
+        })?;
+        let gravity = Vector3::new(0.0, 0.0, -file.environment.gravity_m_s2);
+        let chain = Chain::from_urdf(&urdf, BASE, gravity).map_err(|m| machine_err(urdf_path, m))?;
+        let kinematics = kinematics_from_chain(&chain, &urdf).map_err(|m| machine_err(urdf_path, m))?;
+        let hydraulics = hydraulics_from_file(&file).map_err(|m| machine_err(hydraulics_path, m))?;
+        Ok(Self { kinematics, chain, hydraulics, urdf, urdf_path: urdf_path.to_path_buf() })
+    }
+
+    /// End-effector position for joint angles, eq. (A.2).
+    pub fn forward(&self, q: &Joints) -> [f64; 3] {
+        self.kinematics.forward(q)
+    }
+
+    /// Valid joint angles for a Cartesian point (IK A.6 + limits), naming `knot` in errors.
+    pub fn solve_knot(&self, p: &[f64; 3], knot: usize) -> Result<Joints> {
+        self.kinematics.solve_knot(p, knot)
+    }
+
+    /// The chain carrying `payload_kg` at the end-effector.
+    pub fn chain_with_payload(&self, payload_kg: f64) -> Chain {
+        self.chain.with_point_mass(payload_kg, END_EFFECTOR).unwrap_or_else(|| self.chain.clone())
+    }
+
+    /// World-frame pin positions of the boom and stick cylinders at joint angles q, for drawing:
+    /// [(boom base pin, boom rod pin), (stick base pin, stick rod pin)].
+    pub fn cylinder_pins(&self, q: &Joints) -> [([f64; 3], [f64; 3]); 2] {
+        let poses = self.chain.world_from_moving(q);
+        let cyl = [&self.hydraulics.boom, &self.hydraulics.stick];
+        std::array::from_fn(|c| {
+            let joint = c + 1; // boom = chain joint 1, stick = 2
+            let (pp, pr) = cyl[c].pins();
+            // In-plane coordinates (along x, along the joint's positive rotation from x) → link frame.
+            let plane = |p: [f64; 2], axis: Vector3<f64>| {
+                let up = axis.cross(&Vector3::x()); // x rotated +90° about the axis
+                Vector3::x() * p[0] + up * p[1]
+            };
+            let j = &self.chain.joints[joint];
+            let parent_pose = poses[joint - 1] * j.parent_from_joint;
+            let base = parent_pose * nalgebra::Point3::from(plane(pp, j.axis));
+            let rod = poses[joint] * nalgebra::Point3::from(plane(pr, j.axis));
+            ([base.x, base.y, base.z], [rod.x, rod.y, rod.z])
+        })
+    }
+}
+
+fn kinematics_from_chain(chain: &Chain, urdf: &urdf_rs::Robot) -> Result<Kinematics, String> {
+    if chain.joints.len() != 3 {
+        return Err(format!("expected 3 moving joints (swing, boom, stick), found {}", chain.joints.len()));
+    }
+    let names: Vec<&str> = chain.joints.iter().map(|j| j.name.as_str()).collect();
+    if names != ["swing", "boom", "stick"] {
+        return Err(format!("joints must be swing, boom, stick in that order, found {names:?}"));
+    }
+    let ee = chain.fixed_link(END_EFFECTOR).ok_or_else(|| format!("no fixed link named '{END_EFFECTOR}'"))?;
+    if ee.parent != Some(2) {
+        return Err(format!("'{END_EFFECTOR}' must be fixed to the stick"));
+    }
+    let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    let axis_ok = |i: usize, want: Vector3<f64>| (chain.joints[i].axis - want).norm() < 1e-9;
+    let rot_ok = |i: usize| chain.joints[i].parent_from_joint.rotation.angle() < 1e-9;
+    if !(axis_ok(0, Vector3::z()) && axis_ok(1, -Vector3::y()) && axis_ok(2, -Vector3::y()) && (0..3).all(rot_ok)) {
+        return Err("joint axes must be swing +z, boom -y, stick -y with unrotated origins (Appendix A frames)".into());
+    }
+    let o = |i: usize| chain.joints[i].parent_from_joint.translation.vector;
+    let (o0, o1, o2, oe) = (o(0), o(1), o(2), ee.parent_from_link.translation.vector);
+    if !(o0.norm() < 1e-9 && near(o1.z, 0.0) && near(o2.y, 0.0) && near(o2.z, 0.0) && near(oe.y, 0.0) && near(oe.z, 0.0)) {
+        return Err("joint origins must follow Table A.1: swing at the base origin, boom at (a1, -d1, 0), stick at (a2, 0, 0), end_effector at (a3, 0, 0)".into());
+    }
+    let limit_of = |name: &str| -> Option<Limit> {
+        let j = urdf.joints.iter().find(|j| j.name == name)?;
+        match j.joint_type {
+            urdf_rs::JointType::Revolute => Some(Limit { min: j.limit.lower, max: j.limit.upper }),
+            _ => None,
+        }
+    };
+    Ok(Kinematics { a1: o1.x, d1: -o1.y, a2: o2.x, a3: oe.x, limits: [limit_of("swing"), limit_of("boom"), limit_of("stick")] })
+}
+
+fn table_mm2(name: &str, pts: &[[f64; 2]]) -> Result<Table, String> {
+    let scaled: Vec<[f64; 2]> = pts.iter().map(|p| [p[0], p[1] * 1e-6]).collect();
+    let t = Table::new(&scaled).ok_or_else(|| format!("{name}: needs at least 2 points with strictly increasing spool displacement"))?;
+    if pts.first().map(|p| p[0]) != Some(0.0) || pts.last().map(|p| p[0]) != Some(1.0) {
+        return Err(format!("{name}: spool displacement must run from 0 to 1"));
+    }
+    if pts.iter().any(|p| p[1] < 0.0) {
+        return Err(format!("{name}: areas must not be negative"));
+    }
+    Ok(t)
+}
+
+fn valve_from_file(name: &str, v: &ValveFile) -> Result<Valve, String> {
+    let inlet = table_mm2(&format!("valves.{name}.inlet_area_mm2"), &v.inlet_area_mm2)?;
+    let outlet = table_mm2(&format!("valves.{name}.outlet_area_mm2"), &v.outlet_area_mm2)?;
+    let bypass = table_mm2(&format!("valves.{name}.bypass_area_mm2"), &v.bypass_area_mm2)?;
+    if !inlet.non_decreasing() || !outlet.non_decreasing() || !bypass.non_increasing() {
+        return Err(format!("valves.{name}: inlet and outlet areas must open with the spool and the bypass must close"));
+    }
+    if bypass.eval(1.0) != 0.0 || bypass.eval(0.0) <= 0.0 {
+        return Err(format!("valves.{name}: the open centre must be open at 0 and shut at full stroke (1)"));
+    }
+    if inlet.eval(1.0) <= 0.0 || outlet.eval(1.0) <= 0.0 {
+        return Err(format!("valves.{name}: inlet and outlet must be open at full stroke"));
+    }
+    let opens = |t: &Table| t.points().take_while(|&(_, a)| a <= 0.0).last().map_or(0.0, |(x, _)| x);
+    Ok(Valve { open_at: opens(&inlet).max(opens(&outlet)), inlet, outlet, bypass })
+}
+
+fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, String> {
+    let valve = |name: &str| -> Result<Valve, String> {
+        let v = f.valves.get(name).ok_or_else(|| format!("no [valves.{name}] section"))?;
+        valve_from_file(name, v)
+    };
+    let pump_pts: Vec<[f64; 2]> = f.pump.flow_vs_pressure_sum.iter().map(|p| [mpa(p[0]), p[1] / 60_000.0]).collect();
+    let table = Table::new(&pump_pts).ok_or("pump.flow_vs_pressure_sum: needs at least 2 points with strictly increasing pressure")?;
+    if !table.non_increasing() || pump_pts.iter().any(|p| p[1] <= 0.0) {
+        return Err("pump.flow_vs_pressure_sum: flow must be positive and never rise with pressure (Fig. 3.3)".into());
+    }
+    let positive = |name: &str, v: f64| if v > 0.0 && v.is_finite() { Ok(v) } else { Err(format!("{name} must be a positive number, got {v}")) };
+    let cylinder = |name: &str, c: &CylinderFile| -> Result<Cylinder, String> {
+        let bore = positive(&format!("{name}.bore_mm"), c.bore_mm)? * 1e-3;
+        let rod = positive(&format!("{name}.rod_mm"), c.rod_mm)? * 1e-3;
+        if rod >= bore {
+            return Err(format!("{name}: rod must be thinner than the bore"));
+        }
+        let n = f64::from(c.count.max(1));
+        let cap = n * std::f64::consts::PI * bore * bore / 4.0;
+        Ok(Cylinder {
+            count: n,
+            area_cap: cap,
+            area_rod: cap - n * std::f64::consts::PI * rod * rod / 4.0,
+            lp: positive(&format!("{name}.lp_m"), c.lp_m)?,
+            lr: positive(&format!("{name}.lr_m"), c.lr_m)?,
+            delta1: c.delta1_deg.to_radians(),
+            delta2: c.delta2_deg.to_radians(),
+            retracted_length: positive(&format!("{name}.retracted_length_m"), c.retracted_length_m)?,
+            stroke: positive(&format!("{name}.stroke_m"), c.stroke_m)?,
+        })
+    };
+    Ok(Hydraulics {
+        k: positive("fluid.orifice_coefficient", f.fluid.orifice_coefficient)?,
+        p_tank: mpa(f.fluid.tank_pressure_mpa),
+        pump: PumpCurve { table },
+        main_relief: mpa(positive("pump.main_relief_mpa", f.pump.main_relief_mpa)?),
+        swing: SwingMotor {
+            displacement: positive("swing.motor_displacement_cm3_rev", f.swing.motor_displacement_cm3_rev)? * 1e-6 / TAU,
+            gear_ratio: positive("swing.gear_ratio", f.swing.gear_ratio)?,
+            relief: mpa(positive("swing.relief_mpa", f.swing.relief_mpa)?),
+        },
+        boom: cylinder("boom", &f.boom)?,
+        stick: cylinder("stick", &f.stick)?,
+        valves: [valve(&f.swing.valve)?, valve(&f.boom.valve)?, valve(&f.stick.valve)?],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn urdf_forward_kinematics_equals_eq_a2() {
+        let m = Machine::bundled().unwrap();
+        assert_relative_eq!(m.kinematics.a1, 0.31);
+        assert_relative_eq!(m.kinematics.d1, 0.12);
+        assert_relative_eq!(m.kinematics.a2, 5.19);
+        assert_relative_eq!(m.kinematics.a3, 1.8);
+        for q in [[0.0, 0.0, -1.0], [0.7, -0.3, -2.2], [-2.5, 0.6, -0.6]] {
+            let ee = m.chain.world_from_links(&q).into_iter().find(|(n, _)| n == END_EFFECTOR).unwrap().1;
+            let p = m.forward(&q);
+            for i in 0..3 {
+                assert_relative_eq!(ee.translation.vector[i], p[i], epsilon = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn urdf_limits_are_table_a1() {
+        let m = Machine::bundled().unwrap();
+        assert!(m.kinematics.limits[0].is_none());
+        let b = m.kinematics.limits[1].unwrap();
+        let s = m.kinematics.limits[2].unwrap();
+        assert_relative_eq!(b.min.to_degrees(), -27.0, epsilon = 1e-4);
+        assert_relative_eq!(b.max.to_degrees(), 45.0, epsilon = 1e-4);
+        assert_relative_eq!(s.min.to_degrees(), -157.0, epsilon = 1e-4);
+        assert_relative_eq!(s.max.to_degrees(), -25.0, epsilon = 1e-4);
+    }
+
+    #[test]
+    fn cylinders_stay_within_their_stroke_over_the_joint_range() {
+        let m = Machine::bundled().unwrap();
+        for (cyl, lim) in [(&m.hydraulics.boom, m.kinematics.limits[1].unwrap()), (&m.hydraulics.stick, m.kinematics.limits[2].unwrap())] {
+            for i in 0..=100 {
+                let th = lim.min + (lim.max - lim.min) * i as f64 / 100.0;
+                let x = cyl.displacement(th);
+                assert!(x > -0.01 && x < cyl.stroke + 0.01, "X = {x} outside 0..{}", cyl.stroke);
+            }
+        }
+        // Boom extends to lift, stick extends to curl in.
+        assert!(m.hydraulics.boom.jacobian(0.0) > 0.0);
+        assert!(m.hydraulics.stick.jacobian(-1.5) < 0.0);
+    }
+
+    #[test]
+    fn drawn_cylinder_pins_are_l_of_theta_apart() {
+        let m = Machine::bundled().unwrap();
+        let q = [0.4, 0.2, -1.7];
+        let pins = m.cylinder_pins(&q);
+        let d = |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        assert_relative_eq!(d(pins[0].0, pins[0].1), m.hydraulics.boom.length(q[1]), epsilon = 1e-9);
+        assert_relative_eq!(d(pins[1].0, pins[1].1), m.hydraulics.stick.length(q[2]), epsilon = 1e-9);
+    }
+
+    #[test]
+    fn bad_hydraulics_file_names_the_problem() {
+        let dir = std::env::temp_dir().join(format!("hydroplan-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = std::fs::read_to_string(Machine::bundled().unwrap().urdf_path.with_file_name("hydraulics.toml")).unwrap();
+        let bad = good.replace("[8.46, 200.0],", "[8.46, 250.0],");
+        assert_ne!(bad, good);
+        std::fs::write(dir.join("hydraulics.toml"), bad).unwrap();
+        std::fs::copy(Machine::bundled().unwrap().urdf_path, dir.join("cat215b.urdf")).unwrap();
+        let err = Machine::load_dir(&dir).unwrap_err().to_string();
+        assert!(err.contains("never rise with pressure"), "{err}");
+    }
+}

@@ -1,0 +1,233 @@
+//! Time scaling of a joint trajectory to the actuator limits (Sec. 3.2): the flow scaling
+//! factors k1, k2, k(t), the thesis's one-shot time scaling factor λ = 1 / min k(t) (Fig. 3.26),
+//! and — ours — the exact smallest λ for which the scaled motion is feasible at every sample.
+//!
+//! Why exact: pressures change when a motion is time-scaled (inertial torques go as 1/λ², flows
+//! as 1/λ), so the one-shot λ computed at the unscaled motion does not make the scaled motion
+//! exactly feasible; and it can only slow a motion down (k is capped at 1), never speed up one that
+//! is slower than the pumps allow. Scaling h → λh turns θ̇ into θ'/λ and θ̈ into θ''/λ², so with
+//! u = 1/λ the joint torque is exactly T(u) = u²·(M θ'' + C(θ, θ')) + G(θ): both parts are computed
+//! once per sample and the search over u never re-runs the dynamics.
+
+use crate::dynamics::Chain;
+use crate::hydraulics::{CircuitDemand, Hydraulics, brent};
+use crate::kinematics::Joints;
+use crate::spline::{JointState, Trajectory};
+
+/// Everything about one sample of a trajectory that does not depend on the time scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedSample {
+    /// Segment index.
+    pub seg: usize,
+    /// Local time in the segment, at unit scale (s).
+    pub tau: f64,
+    /// θ, θ', θ'' at unit scale.
+    pub state: JointState,
+    /// Inertial + Coriolis torques M θ'' + C(θ, θ') at unit scale (N m), eq. (2.1).
+    pub t_dyn: Joints,
+    /// Gravity torques G(θ) (N m), eq. (2.1).
+    pub t_grav: Joints,
+}
+
+/// A trajectory's samples prepared for evaluating any time scale quickly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prepared {
+    /// The samples, in time order.
+    pub samples: Vec<PreparedSample>,
+}
+
+/// Joint velocities and accelerations at speed factor u = 1/λ: θ̇ = u θ', θ̈ = u² θ'' (3.3, 3.4 with r = ut).
+pub fn scaled_state(s: &JointState, u: f64) -> JointState {
+    JointState { pos: s.pos, vel: s.vel.map(|v| v * u), acc: s.acc.map(|a| a * u * u) }
+}
+
+impl PreparedSample {
+    /// Joint torques at speed factor u: u² (M θ'' + C) + G.
+    pub fn torque(&self, u: f64) -> Joints {
+        std::array::from_fn(|j| u * u * self.t_dyn[j] + self.t_grav[j])
+    }
+
+    /// What the three actuators ask of the circuit at speed factor u (eqs. 2.3, 2.7, 2.18–2.25).
+    pub fn demand(&self, hyd: &Hydraulics, u: f64) -> CircuitDemand {
+        let t = self.torque(u);
+        let (q, qd) = (&self.state.pos, self.state.vel.map(|v| v * u));
+        [
+            hyd.swing.demand(qd[0], t[0], hyd.p_tank),
+            hyd.boom.demand(q[1], qd[1], t[1], hyd.p_tank),
+            hyd.stick.demand(q[2], qd[2], t[2], hyd.p_tank),
+        ]
+    }
+}
+
+/// An actuator that cannot even hold its load somewhere on the path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoldViolation {
+    /// Index of the sample.
+    pub sample: usize,
+    /// 0 swing, 1 boom, 2 stick.
+    pub actuator: usize,
+    /// Holding pressure needed (Pa).
+    pub pressure: f64,
+    /// Relief setting (Pa).
+    pub relief: f64,
+}
+
+impl Prepared {
+    /// Samples `traj` at the given points and runs the dynamics once per sample.
+    pub fn new(chain: &Chain, traj: &Trajectory, points: &[(usize, f64)]) -> Self {
+        let samples = points
+            .iter()
+            .map(|&(seg, tau)| {
+                let state = traj.at_segment(seg, tau);
+                let t_dyn = chain.inverse_dynamics(&state.pos, &state.vel, &state.acc, 0.0);
+                let t_grav = chain.inverse_dynamics(&state.pos, &[0.0; 3], &[0.0; 3], 1.0);
+                PreparedSample { seg, tau, state, t_dyn, t_grav }
+            })
+            .collect();
+        Self { samples }
+    }
+
+    /// The first sample at which gravity alone needs more than the relief pressure to hold the
+    /// load (no time scaling can help there): the payload is too heavy for this path.
+    pub fn hold_violation(&self, hyd: &Hydraulics) -> Option<HoldViolation> {
+        for (i, s) in self.samples.iter().enumerate() {
+            let d = s.demand(hyd, 0.0);
+            let reliefs = [hyd.swing.relief, hyd.main_relief, hyd.main_relief];
+            for a in 0..3 {
+                if d[a].p_hold > reliefs[a] {
+                    return Some(HoldViolation { sample: i, actuator: a, pressure: d[a].p_hold, relief: reliefs[a] });
+                }
+            }
+        }
+        None
+    }
+
+    /// The thesis's one-shot factor (Fig. 3.26): c = min over t of k(t) at the unscaled motion,
+    /// k capped at 1, and λ = 1/c.
+    pub fn one_shot_lambda(&self, hyd: &Hydraulics) -> f64 {
+        let c = self.samples.iter().map(|s| hyd.k_factor(&s.demand(hyd, 1.0))).fold(1.0f64, f64::min);
+        if c > 0.0 { 1.0 / c } else { f64::INFINITY }
+    }
+
+    /// Ours: the smallest λ for which the motion scaled by λ is feasible at every sample
+    /// (k = 1 and all pressures within relief), with the limit binding at at least one sample.
+    ///
+    /// λ < 1 speeds up a candidate slower than the pumps allow. Per sample the largest feasible
+    /// speed u_s is a root of the feasibility margin; u* = min_s u_s is found by checking each
+    /// sample at the current best u (most flow-hungry first) and root-finding only where it fails,
+    /// then verified at every sample. `None` when some sample is infeasible at any speed.
+    pub fn exact_lambda(&self, hyd: &Hydraulics) -> Option<f64> {
+        let q_max = hyd.pump.max_flow();
+        // Flows are linear in u, so Q_need(u) = u · Q_need(1) ≤ Q_max bounds u from above.
+        let mut need: Vec<(usize, f64)> = self
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (i, Hydraulics::flow_needed(&s.demand(hyd, 1.0))))
+            .collect();
+        let mut u = need.iter().filter(|(_, q)| *q > 0.0).map(|(_, q)| q_max / q).fold(f64::INFINITY, f64::min);
+        if !u.is_finite() {
+            return None; // nothing moves
+        }
+        need.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let margin = |i: usize, u: f64| hyd.margin(&self.samples[i].demand(hyd, u));
+        for _pass in 0..8 {
+            let mut changed = false;
+            for &(i, _) in &need {
+                if margin(i, u) <= 0.0 {
+                    continue;
+                }
+                // Find a feasible lower end, then the root between.
+                let mut lo = u * 0.5;
+                let mut tries = 0;
+                while margin(i, lo) > 0.0 {
+                    lo *= 0.5;
+                    tries += 1;
+                    if tries > 60 {
+                        return None;
+                    }
+                }
+                let root = brent(lo, u, |x| margin(i, x), 1e-12 * u, 0.0).unwrap_or(lo);
+                // Step to the feasible side of the root.
+                let mut r = root.min(u);
+                let mut k = 0;
+                while margin(i, r) > 0.0 && k < 60 {
+                    r = lo + (r - lo) * 0.999_999;
+                    k += 1;
+                }
+                u = if margin(i, r) > 0.0 { lo } else { r };
+                changed = true;
+            }
+            if !changed {
+                return Some(1.0 / u);
+            }
+        }
+        // Non-monotone margins kept moving the answer; fall back to the last fully verified u.
+        need.iter().all(|&(i, _)| margin(i, u) <= 0.0).then(|| 1.0 / u)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::machine::Machine;
+
+    fn table_4_2() -> Vec<Joints> {
+        [
+            [0.0, -25.0, -111.5],
+            [5.7, -17.0, -106.0],
+            [10.0, -10.0, -96.3],
+            [20.0, -3.0, -81.0],
+            [50.0, 11.5, -78.5],
+            [70.0, 23.5, -60.2],
+            [80.0, 34.5, -51.6],
+            [90.0, 40.0, -42.0],
+        ]
+        .iter()
+        .map(|r: &[f64; 3]| r.map(f64::to_radians))
+        .collect()
+    }
+
+    #[test]
+    fn exact_lambda_is_feasible_everywhere_and_binding_somewhere() {
+        let m = Machine::bundled().unwrap();
+        let hyd = &m.hydraulics;
+        for payload in [0.0, 500.0, 5000.0] {
+            let chain = m.chain_with_payload(payload);
+            let tr = Trajectory::new(&table_4_2(), &[0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43]);
+            let pts = tr.sample_points(12);
+            let lam = Prepared::new(&chain, &tr, &pts).exact_lambda(hyd).unwrap();
+            // Re-sample the scaled trajectory from scratch: feasible everywhere, binding once.
+            let scaled = tr.scaled(lam);
+            let p = Prepared::new(&chain, &scaled, &scaled.sample_points(12));
+            let worst = p.samples.iter().map(|s| hyd.margin(&s.demand(hyd, 1.0))).fold(f64::NEG_INFINITY, f64::max);
+            assert!(worst <= 1e-9, "payload {payload}: worst margin {worst}");
+            assert!(worst > -1e-6, "payload {payload}: limit never binds (worst margin {worst})");
+            // The scaled-by-λ motion is exactly as fast as allowed: 0.1 % faster is infeasible.
+            let faster = tr.scaled(lam * 0.999);
+            let pf = Prepared::new(&chain, &faster, &faster.sample_points(12));
+            assert!(pf.samples.iter().any(|s| hyd.margin(&s.demand(hyd, 1.0)) > 0.0));
+        }
+    }
+
+    #[test]
+    fn exact_lambda_speeds_up_a_slow_candidate() {
+        let m = Machine::bundled().unwrap();
+        let chain = m.chain_with_payload(0.0);
+        let tr = Trajectory::new(&table_4_2(), &[10.0; 7]);
+        let lam = Prepared::new(&chain, &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
+        assert!(lam < 1.0, "a 70 s motion must be sped up, got λ = {lam}");
+        // The one-shot λ of the thesis never speeds up (k is capped at 1).
+        let one = Prepared::new(&chain, &tr, &tr.sample_points(12)).one_shot_lambda(&m.hydraulics);
+        assert_eq!(one, 1.0);
+    }
+
+    #[test]
+    fn heavier_payload_needs_a_larger_lambda() {
+        let m = Machine::bundled().unwrap();
+        let tr = Trajectory::new(&table_4_2(), &[1.0; 7]);
+        let lam = |kg: f64| Prepared::new(&m.chain_with_payload(kg), &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
+        let (a, b, c) = (lam(0.0), lam(500.0), lam(5000.0));
+        assert!(a < b && b < c, "λ(0) = {a}, λ(500) = {b}, λ(5000) = {c}");
+    }
+}
