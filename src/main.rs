@@ -1,3 +1,5 @@
-fn main() {
-    bevy::prelude::App::new().run();
+//! `hydroplan`: the app window, or `hydroplan plan|study …` headless.
+
+fn main() -> std::process::ExitCode {
+    hydroplan::cli::main()
 }

@@ -1,0 +1,47 @@
+//! Planning speed: Example 1, 8 knots, both runs, exact λ (target ≤ 100 ms single-threaded in
+//! release on the 2-core reference machine), plus the pieces one evaluation is made of.
+
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hydroplan_core::scaling::Prepared;
+use hydroplan_core::{Machine, PlanOptions, PlanRequest, Preset, Progress, Trajectory, plan, validate};
+
+fn example1() -> (Machine, PlanRequest) {
+    let m = Machine::bundled().unwrap();
+    let p = Preset::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets/example1_pick_and_place.toml")).unwrap();
+    (m, PlanRequest { knots: p.knots, payload_kg: 0.0, options: PlanOptions::default() })
+}
+
+fn bench(c: &mut Criterion) {
+    let (m, req) = example1();
+    let first = plan(&m, &req, &Progress::none()).unwrap();
+    println!(
+        "example 1: motion {:.3} s, {} evaluations ({:?}), {:.1} ms in a plain run",
+        first.duration(),
+        first.evaluations(),
+        first.runs.iter().map(|r| r.evaluations).collect::<Vec<_>>(),
+        first.planning_ms
+    );
+    let mut g = c.benchmark_group("planning");
+    g.sample_size(20);
+    g.bench_function("example1_8_knots_two_runs_exact", |b| b.iter(|| plan(&m, &req, &Progress::none()).unwrap()));
+    g.finish();
+
+    // One objective evaluation, split into its parts.
+    let joints = validate(&m, &req).unwrap().joints;
+    let chain = m.chain_with_payload(0.0);
+    let h = first.intervals().to_vec();
+    let tr = Trajectory::new(&joints, &h);
+    let pts = tr.sample_points(req.options.samples_per_segment);
+    let prepared = Prepared::new(&chain, &tr, &pts);
+    let mut g = c.benchmark_group("evaluation");
+    g.bench_function("spline", |b| b.iter(|| Trajectory::new(&joints, &h)));
+    g.bench_function("dynamics_all_samples", |b| b.iter(|| Prepared::new(&chain, &tr, &pts)));
+    g.bench_function("exact_lambda", |b| b.iter(|| prepared.exact_lambda(&m.hydraulics)));
+    g.bench_function("one_shot_lambda", |b| b.iter(|| prepared.one_shot_lambda(&m.hydraulics)));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,117 @@
+//! A planned motion passes every knot, rests at both ends and is feasible at every reported
+//! sample; the optimizer improves on its start; re-sampled and payload variants behave.
+
+mod common;
+
+use hydroplan_core::{Error, Knots, LambdaMethod, PlanOptions, PlanRequest, Progress, evaluate, plan, resample_knots};
+
+fn example1(payload: f64, options: PlanOptions) -> hydroplan_core::Plan {
+    let m = common::machine();
+    let p = common::preset("example1_pick_and_place.toml");
+    plan(&m, &PlanRequest { knots: p.knots, payload_kg: payload, options }, &Progress::none()).unwrap()
+}
+
+#[test]
+fn example1_plan_is_feasible_passes_every_knot_and_beats_its_start() {
+    let p = example1(0.0, PlanOptions::default());
+    assert!(p.samples().len() >= 500);
+    // t = 0, every knot time and T are samples.
+    for t in p.knot_times() {
+        assert!(p.samples().iter().any(|s| (s.t - t).abs() < 1e-12), "no sample at knot time {t}");
+    }
+    for s in p.samples() {
+        assert!(s.hydraulics.k >= 1.0 - 1e-9, "k = {} at t = {}", s.hydraulics.k, s.t);
+        assert!(s.hydraulics.within_relief, "relief exceeded at t = {}", s.t);
+        assert!(s.hydraulics.q_need <= s.hydraulics.q_pump * (1.0 + 1e-9));
+    }
+    // The pump limit binds at least once (the plan is as fast as this timing shape allows).
+    let tightest = p.samples().iter().map(|s| s.hydraulics.q_need / s.hydraulics.q_available).fold(0.0, f64::max);
+    assert!(tightest > 1.0 - 1e-6, "limit never binds: max Q_need/Q_avail = {tightest}");
+    for (k, t) in p.knot_times().iter().enumerate() {
+        let s = p.at(*t);
+        for j in 0..3 {
+            assert!((s.pos[j] - p.knots_joint[k][j]).abs() < 1e-9);
+        }
+    }
+    let (first, last) = (p.at(0.0), p.at(p.duration()));
+    assert!(first.vel.iter().chain(last.vel.iter()).all(|v| v.abs() < 1e-9));
+    assert!(p.duration() < p.start_time_s, "optimum {} not below start {}", p.duration(), p.start_time_s);
+    // The second run restarts at the first run's result and never ends worse.
+    assert_eq!(p.runs.len(), 2);
+    assert!((p.runs[1].start_time_s - p.runs[0].final_time_s).abs() < 1e-6);
+    assert!(p.runs[1].final_time_s <= p.runs[0].final_time_s + 1e-9);
+    // Convergence history is monotone within a run.
+    for w in p.history.windows(2).filter(|w| w[0].run == w[1].run) {
+        assert!(w[1].best_time_s <= w[0].best_time_s + 1e-12);
+    }
+}
+
+#[test]
+fn heavier_payload_is_slower_and_the_light_plan_is_infeasible_with_it() {
+    let light = example1(0.0, PlanOptions::default());
+    let heavy = example1(5000.0, PlanOptions::default());
+    assert!(heavy.duration() > light.duration());
+    // What-if (Figs. 4.23-4.29): the no-payload timing carrying 5000 kg has k < 1 somewhere.
+    let m = common::machine();
+    let what_if = evaluate(&m, &light.trajectory, 5000.0, 20);
+    assert!(what_if.iter().any(|s| s.hydraulics.k < 0.99));
+    // The same timing without payload is feasible on the plan's own grid, and between its samples
+    // (a grid it does not contain) falls short by well under 1 %.
+    let per = light.samples().len() / light.intervals().len();
+    assert!(evaluate(&m, &light.trajectory, 0.0, per).iter().all(|s| s.hydraulics.k >= 1.0 - 1e-9));
+    let between = evaluate(&m, &light.trajectory, 0.0, 97).iter().map(|s| s.hydraulics.k).fold(1.0, f64::min);
+    eprintln!("min k between samples: {between}");
+    assert!(between > 0.995, "min k between samples {between}");
+}
+
+#[test]
+fn one_shot_lambda_is_the_thesis_definition() {
+    let p = example1(0.0, PlanOptions { lambda: LambdaMethod::OneShot, runs: 1, max_evaluations: 30, ..PlanOptions::default() });
+    // λ = 1 / min k(t) over the V0' motion (k capped at 1), recomputed here from evaluated samples.
+    let m = common::machine();
+    let tr = hydroplan_core::Trajectory::new(&p.knots_joint, &p.v0_lower_bound);
+    let min_k = evaluate(&m, &tr, 0.0, 12).iter().map(|s| s.hydraulics.k).fold(1.0, f64::min);
+    assert!((p.lambda_v0 - 1.0 / min_k).abs() < 1e-9 * p.lambda_v0, "{} vs {}", p.lambda_v0, 1.0 / min_k);
+}
+
+#[test]
+fn resampled_paths_keep_their_ends_and_plan() {
+    let m = common::machine();
+    let p = common::preset("example1_pick_and_place.toml");
+    for n in [4, 6, 10] {
+        let Knots::Cartesian(k) = resample_knots(&m, &p.knots, n) else { panic!() };
+        assert_eq!(k.len(), n);
+        let Knots::Cartesian(orig) = &p.knots else { panic!() };
+        assert_eq!(k[0], orig[0]);
+        assert_eq!(k[n - 1], orig[orig.len() - 1]);
+        let req = PlanRequest { knots: Knots::Cartesian(k), payload_kg: 0.0, options: PlanOptions { runs: 1, max_evaluations: 200, ..PlanOptions::default() } };
+        let plan = plan(&m, &req, &Progress::none()).unwrap();
+        assert!(plan.samples().iter().all(|s| s.hydraulics.k >= 1.0 - 1e-9));
+    }
+}
+
+#[test]
+fn cancellation_returns_cancelled() {
+    let m = common::machine();
+    let p = common::preset("example1_pick_and_place.toml");
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let on = |e: &hydroplan_core::ProgressEvent| {
+        if e.evaluations > 30 {
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    };
+    let r = plan(&m, &PlanRequest { knots: p.knots, payload_kg: 0.0, options: PlanOptions::default() }, &Progress { cancel: &cancel, on_event: &on });
+    assert_eq!(r.unwrap_err(), Error::Cancelled);
+}
+
+#[test]
+fn example2_straight_line_plans_with_4_and_8_knots() {
+    let m = common::machine();
+    for f in ["example2_straight_line.toml", "example2_8_knots.toml"] {
+        let p = common::preset(f);
+        let plan = plan(&m, &PlanRequest { knots: p.knots, payload_kg: 0.0, options: PlanOptions::default() }, &Progress::none()).unwrap();
+        assert!(plan.duration() > 0.0 && plan.samples().iter().all(|s| s.hydraulics.k >= 1.0 - 1e-9));
+        // Swing does not move on this path.
+        assert!(plan.samples().iter().all(|s| s.state.vel[0].abs() < 1e-12));
+    }
+}

@@ -1,0 +1,242 @@
+//! The command line: `hydroplan` opens the app; `hydroplan plan|study …` plans headless.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use hydroplan_core::{Knots, LambdaMethod, Machine, Plan, PlanOptions, PlanRequest, Preset, Progress, ProgressEvent, export, plan, resample_knots};
+
+use crate::app::{GuiOptions, run_gui};
+
+/// Minimum-time motion planner for a hydraulic log loader (Dilimot 1999).
+#[derive(Debug, Parser)]
+#[command(name = "hydroplan", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Open this preset instead of the last taught path.
+    #[arg(long, global = false)]
+    preset: Option<PathBuf>,
+    /// Render the window once at --at seconds of playback, save a PNG here and exit.
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Playback time for --screenshot (s).
+    #[arg(long)]
+    at: Option<f64>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Plan the fastest feasible motion along a preset's path and print a summary.
+    Plan(PlanArgs),
+    /// Reproduce the thesis's studies.
+    #[command(subcommand)]
+    Study(Study),
+}
+
+#[derive(Debug, Args)]
+struct Common {
+    /// Machine folder holding cat215b.urdf and hydraulics.toml.
+    #[arg(long, value_name = "DIR")]
+    machine: Option<PathBuf>,
+    /// Use the thesis's one-shot λ = 1/min k instead of the exact feasible scaling.
+    #[arg(long)]
+    one_shot_lambda: bool,
+}
+
+#[derive(Debug, Args)]
+struct PlanArgs {
+    /// Preset file (presets/*.toml).
+    preset: PathBuf,
+    /// Payload at the grapple (kg); overrides the preset's.
+    #[arg(long, value_name = "KG")]
+    payload: Option<f64>,
+    /// Re-sample the path to this many knots (equal arc length).
+    #[arg(long, value_name = "N")]
+    knots: Option<usize>,
+    /// Write the plan as JSON here.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write the plan's samples as CSV here.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Debug, Subcommand)]
+enum Study {
+    /// Table 4.1: motion time against the number of control variables (3, 5, 7, 9).
+    Knots(StudyArgs),
+    /// Motion time at 0, 500 and 5000 kg payload.
+    Payload(StudyArgs),
+}
+
+#[derive(Debug, Args)]
+struct StudyArgs {
+    /// Preset file (presets/*.toml).
+    preset: PathBuf,
+    /// Also write the table as CSV here.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Payload for `study knots` (kg); overrides the preset's.
+    #[arg(long, value_name = "KG")]
+    payload: Option<f64>,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// Runs the command line; errors are printed as one line and give exit code 1.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        None => run_gui(GuiOptions { preset: cli.preset, screenshot: cli.screenshot, at: cli.at }),
+        Some(Command::Plan(a)) => plan_cmd(&a),
+        Some(Command::Study(Study::Knots(a))) => study_knots(&a),
+        Some(Command::Study(Study::Payload(a))) => study_payload(&a),
+    }
+}
+
+/// The machine folder: --machine, else ./assets/cat215b, else the one in the source tree.
+pub fn machine_dir(arg: Option<&Path>) -> PathBuf {
+    if let Some(p) = arg {
+        return p.to_path_buf();
+    }
+    let local = Path::new("assets/cat215b");
+    if local.join("hydraulics.toml").exists() {
+        return local.to_path_buf();
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/cat215b")
+}
+
+fn load(common: &Common, preset: &Path) -> Result<(Machine, Preset)> {
+    let machine = Machine::load_dir(machine_dir(common.machine.as_deref()))?;
+    let preset = Preset::load(preset)?;
+    Ok((machine, preset))
+}
+
+fn options(common: &Common) -> PlanOptions {
+    PlanOptions { lambda: if common.one_shot_lambda { LambdaMethod::OneShot } else { LambdaMethod::Exact }, ..PlanOptions::default() }
+}
+
+/// Plans with a progress line on a terminal.
+fn plan_with_progress(machine: &Machine, req: &PlanRequest, label: &str) -> Result<Plan> {
+    let tty = std::io::stderr().is_terminal();
+    let cancel = AtomicBool::new(false);
+    let report = |e: &ProgressEvent| {
+        if tty && e.evaluations % 25 == 0 {
+            eprint!("\r{label}: run {} · {} evaluations · best {:.3} s   ", e.run, e.evaluations, e.best_time_s);
+        }
+    };
+    let result = plan(machine, req, &Progress { cancel: &cancel, on_event: &report });
+    if tty {
+        eprint!("\r{:width$}\r", "", width = label.len() + 60);
+    }
+    Ok(result?)
+}
+
+fn knots_for(machine: &Machine, preset: &Preset, n: Option<usize>) -> Result<Knots> {
+    match n {
+        None => Ok(preset.knots.clone()),
+        Some(n) if n < 2 => bail!("--knots {n}: a path needs at least 2 knots"),
+        Some(n) if n == preset.knots.len() => Ok(preset.knots.clone()),
+        Some(n) => Ok(resample_knots(machine, &preset.knots, n)),
+    }
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(" ")
+}
+
+fn plan_cmd(a: &PlanArgs) -> Result<()> {
+    let (machine, preset) = load(&a.common, &a.preset)?;
+    let payload = a.payload.unwrap_or(preset.payload_kg);
+    let knots = knots_for(&machine, &preset, a.knots)?;
+    let req = PlanRequest { knots, payload_kg: payload, options: options(&a.common) };
+    let p = plan_with_progress(&machine, &req, "planning")?;
+    let name = preset.name.clone().unwrap_or_else(|| a.preset.display().to_string());
+    println!("{name}: {} knots, payload {payload} kg, {} λ", p.knots_joint.len(), p.lambda_method.name());
+    println!("  lower bound V0' (3.48):  {} s (sum {:.3} s)", fmt_list(&p.v0_lower_bound), p.v0_lower_bound.iter().sum::<f64>());
+    println!("  first feasible vertex:   {:.3} s (λ = {:.3})", p.start_time_s, p.lambda_v0);
+    for (i, r) in p.runs.iter().enumerate() {
+        let note = if r.converged { "" } else { " (evaluation cap reached)" };
+        println!("  run {}: {:.3} s -> {:.3} s in {} evaluations{note}", i + 1, r.start_time_s, r.final_time_s, r.evaluations);
+    }
+    println!("  motion time:             {:.3} s", p.duration());
+    println!("  intervals h_i:           {} s", fmt_list(p.intervals()));
+    let evals = p.evaluations();
+    println!("  planning time:           {:.0} ms ({evals} evaluations, {:.0} µs per evaluation)", p.planning_ms, p.planning_ms * 1e3 / evals.max(1) as f64);
+    if let Some(path) = &a.csv {
+        let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+        export::write_csv(&p, std::io::BufWriter::new(f)).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("  wrote {} ({} rows)", path.display(), p.samples().len());
+    }
+    if let Some(path) = &a.json {
+        let text = serde_json::to_string_pretty(&export::to_json(&p))?;
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("  wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// One row of a study: label, then run 1 start/final and run 2 start/final (s), evaluations.
+fn study_row(p: &Plan) -> Vec<f64> {
+    let mut row = Vec::new();
+    for r in p.runs.iter().take(2) {
+        row.push(r.start_time_s);
+        row.push(r.final_time_s);
+    }
+    row
+}
+
+fn print_table(head: &str, rows: &[(String, Vec<f64>, usize)], csv: Option<&Path>) -> Result<()> {
+    println!("{head:>10} | run 1 start | run 1 final | run 2 start | run 2 final | evaluations");
+    let mut text = format!("{},run1_start_s,run1_final_s,run2_start_s,run2_final_s,evaluations\n", head.trim().replace(' ', "_"));
+    for (label, v, evals) in rows {
+        let cells: Vec<String> = v.iter().map(|x| format!("{x:>11.3}")).collect();
+        println!("{label:>10} | {} | {evals:>11}", cells.join(" | "));
+        text.push_str(&format!("{label},{},{evals}\n", v.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(",")));
+    }
+    if let Some(path) = csv {
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn study_knots(a: &StudyArgs) -> Result<()> {
+    let (machine, preset) = load(&a.common, &a.preset)?;
+    let payload = a.payload.unwrap_or(preset.payload_kg);
+    let mut rows = Vec::new();
+    for n in [4, 6, 8, 10] {
+        let knots = knots_for(&machine, &preset, Some(n))?;
+        let req = PlanRequest { knots, payload_kg: payload, options: options(&a.common) };
+        let p = plan_with_progress(&machine, &req, &format!("{} control variables", n - 1))?;
+        rows.push(((n - 1).to_string(), study_row(&p), p.evaluations()));
+    }
+    print_table("variables", &rows, a.csv.as_deref())
+}
+
+fn study_payload(a: &StudyArgs) -> Result<()> {
+    let (machine, preset) = load(&a.common, &a.preset)?;
+    let mut rows = Vec::new();
+    for kg in [0.0, 500.0, 5000.0] {
+        let req = PlanRequest { knots: preset.knots.clone(), payload_kg: kg, options: options(&a.common) };
+        let p = plan_with_progress(&machine, &req, &format!("{kg} kg"))?;
+        rows.push((format!("{kg}"), study_row(&p), p.evaluations()));
+    }
+    print_table("payload kg", &rows, a.csv.as_deref())
+}
