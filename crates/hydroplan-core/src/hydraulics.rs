@@ -84,6 +84,8 @@ pub struct Valve {
     pub bypass: Table,
     /// Displacement at which both the inlet and the outlet have begun to open (end of dead band).
     pub open_at: f64,
+    /// Table breakpoints beyond `open_at`, sorted: between two of them every area is linear.
+    breaks: Vec<f64>,
 }
 
 /// Steady state of one valve and its actuator: the spool and the pressures about it.
@@ -119,12 +121,51 @@ impl roots::Convergency<f64> for Tol {
     }
 }
 
-/// Brent's method on a bracket [a, b]; `None` when f does not change sign or does not converge.
-pub(crate) fn brent(a: f64, b: f64, f: impl FnMut(f64) -> f64, x_tol: f64, y_tol: f64) -> Option<f64> {
-    roots::find_root_brent(a, b, f, &mut Tol { x: x_tol, y: y_tol }).ok()
+/// Brent's method (the `roots` crate) on a bracket [a, b] of a function that changes sign
+/// there, falling back to bisection if Brent stalls; `None` when f does not change sign.
+pub(crate) fn brent(a: f64, b: f64, mut f: impl FnMut(f64) -> f64, x_tol: f64, y_tol: f64) -> Option<f64> {
+    let (fa, fb) = (f(a), f(b));
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    if fa.signum() == fb.signum() || !(fa.is_finite() && fb.is_finite()) {
+        return None;
+    }
+    if let Ok(x) = roots::find_root_brent(a, b, &mut f, &mut Tol { x: x_tol, y: y_tol }) {
+        return Some(x);
+    }
+    let (mut lo, mut hi, mut flo) = (a, b, fa);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        let fm = f(mid);
+        if fm == 0.0 || (hi - lo).abs() < x_tol {
+            return Some(mid);
+        }
+        if fm.signum() == flo.signum() {
+            lo = mid;
+            flo = fm;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
 }
 
 impl Valve {
+    /// A valve from its three area tables (Fig. 3.5).
+    pub fn new(inlet: Table, outlet: Table, bypass: Table) -> Self {
+        let opens = |t: &Table| t.points().take_while(|&(_, a)| a <= 0.0).last().map_or(0.0, |(x, _)| x);
+        let open_at = opens(&inlet).max(opens(&outlet));
+        let mut breaks: Vec<f64> = inlet.points().chain(outlet.points()).chain(bypass.points()).map(|(x, _)| x).filter(|x| *x > open_at && *x < 1.0).collect();
+        breaks.push(1.0);
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        Self { inlet, outlet, bypass, open_at, breaks }
+    }
+
     /// Supply, inlet and outlet pressures needed at spool x: eqs. (3.20)–(3.22) / (3.40)–(3.46).
     ///
     /// Ours: an overrunning load that would pull the inlet below tank pressure is clamped there
@@ -164,7 +205,21 @@ impl Valve {
         if residual(lo) <= 0.0 {
             return state_at(lo);
         }
-        let x = brent(lo, 1.0, residual, 1e-12, 1e-13 * q_supply.max(1e-6)).unwrap_or(1.0);
+        // The residual falls monotonically with x; bracket the root between two table breakpoints
+        // (bisection over them), where every area is linear and Brent converges in a few steps.
+        let (mut i_lo, mut i_hi) = (0usize, self.breaks.len() - 1); // residual(breaks[i_hi]) ≤ 0
+        let mut a = lo;
+        while i_hi > i_lo {
+            let mid = (i_lo + i_hi) / 2;
+            if residual(self.breaks[mid]) > 0.0 {
+                a = self.breaks[mid];
+                i_lo = mid + 1;
+            } else {
+                i_hi = mid;
+            }
+        }
+        let b = self.breaks[i_hi];
+        let x = brent(a, b, residual, 1e-12, 0.0).unwrap_or(b);
         state_at(x)
     }
 }

@@ -224,14 +224,14 @@ fn valve_from_file(name: &str, v: &ValveFile) -> Result<Valve, String> {
     if !inlet.non_decreasing() || !outlet.non_decreasing() || !bypass.non_increasing() {
         return Err(format!("valves.{name}: inlet and outlet areas must open with the spool and the bypass must close"));
     }
-    if bypass.eval(1.0) != 0.0 || bypass.eval(0.0) <= 0.0 {
-        return Err(format!("valves.{name}: the open centre must be open at 0 and shut at full stroke (1)"));
+    let shut_early = v.bypass_area_mm2.iter().any(|p| p[0] < 1.0 && p[1] <= 0.0);
+    if bypass.eval(1.0) != 0.0 || shut_early {
+        return Err(format!("valves.{name}: the open centre must be open below full stroke and shut exactly at full stroke (1)"));
     }
     if inlet.eval(1.0) <= 0.0 || outlet.eval(1.0) <= 0.0 {
         return Err(format!("valves.{name}: inlet and outlet must be open at full stroke"));
     }
-    let opens = |t: &Table| t.points().take_while(|&(_, a)| a <= 0.0).last().map_or(0.0, |(x, _)| x);
-    Ok(Valve { open_at: opens(&inlet).max(opens(&outlet)), inlet, outlet, bypass })
+    Ok(Valve::new(inlet, outlet, bypass))
 }
 
 fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, String> {

@@ -497,16 +497,17 @@ pub fn plan(machine: &Machine, req: &PlanRequest, progress: &Progress) -> Result
         }
         total_evals += result.evaluations;
         history.extend(hist_run);
+        // Runs are compared on the fine grid, where every reported time is measured.
         let start_time = fine_time(&best).unwrap_or(result.start_value);
-        if result.best.value.is_finite() && result.best.value <= best.iter().sum::<f64>() {
+        let mut final_time = start_time;
+        if result.best.value.is_finite()
+            && let Ok(t) = fine_time(&result.best.point)
+            && t <= start_time
+        {
             best = result.best.point.clone();
+            final_time = t;
         }
-        runs.push(RunSummary {
-            start_time_s: start_time,
-            final_time_s: fine_time(&best).unwrap_or(result.best.value),
-            evaluations: result.evaluations,
-            converged: result.stop == Stop::Converged,
-        });
+        runs.push(RunSummary { start_time_s: start_time, final_time_s: final_time, evaluations: result.evaluations, converged: result.stop == Stop::Converged });
     }
 
     // Final timing, exactly feasible on the fine grid.

@@ -147,7 +147,7 @@ impl Prepared {
                         return None;
                     }
                 }
-                let root = brent(lo, u, |x| margin(i, x), 1e-12 * u, 0.0).unwrap_or(lo);
+                let root = brent(lo, u, |x| margin(i, x), 1e-10 * u, 0.0).unwrap_or(lo);
                 // Step to the feasible side of the root.
                 let mut r = root.min(u);
                 let mut k = 0;
