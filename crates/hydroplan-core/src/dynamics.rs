@@ -241,6 +241,15 @@ impl Chain {
         tau
     }
 
+    /// M θ̈ + C(θ, θ̇) and G(θ) separately, eq. (2.1): the two parts that time scaling multiplies by
+    /// 1/λ² and by 1 (Sec. 3.1.2). Torques are linear in the base acceleration, so the gravity
+    /// part is the difference of two recursions.
+    pub fn inverse_dynamics_split(&self, q: &Joints, qd: &Joints, qdd: &Joints) -> (Joints, Joints) {
+        let total = self.inverse_dynamics(q, qd, qdd, 1.0);
+        let grav = self.inverse_dynamics(q, &[0.0; 3], &[0.0; 3], 1.0);
+        (std::array::from_fn(|i| total[i] - grav[i]), grav)
+    }
+
     /// Joint-space mass matrix M(θ) of eq. (2.1), column by column from unit accelerations.
     pub fn mass_matrix(&self, q: &Joints) -> [[f64; 3]; 3] {
         let mut m = [[0.0; 3]; 3];

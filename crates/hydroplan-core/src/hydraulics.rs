@@ -86,6 +86,8 @@ pub struct Valve {
     pub open_at: f64,
     /// Table breakpoints beyond `open_at`, sorted: between two of them every area is linear.
     breaks: Vec<f64>,
+    /// Inlet, outlet and bypass areas at each breakpoint (precomputed for the hot path).
+    areas_at_breaks: Vec<[f64; 3]>,
 }
 
 /// Steady state of one valve and its actuator: the spool and the pressures about it.
@@ -103,28 +105,15 @@ pub struct ValveState {
     pub q_bypass: f64,
 }
 
-/// Convergence rule for the `roots` crate's Brent solver: x and y tolerances, iteration cap.
-struct Tol {
-    x: f64,
-    y: f64,
-}
-
-impl roots::Convergency<f64> for Tol {
-    fn is_root_found(&mut self, y: f64) -> bool {
-        y.abs() < self.y
-    }
-    fn is_converged(&mut self, a: f64, b: f64) -> bool {
-        (a - b).abs() < self.x
-    }
-    fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
-        iter >= 200
-    }
-}
-
-/// Brent's method (the `roots` crate) on a bracket [a, b] of a function that changes sign
-/// there, falling back to bisection if Brent stalls; `None` when f does not change sign.
+/// Brent's method (Brent 1973, as in Press et al. 1992, `zbrent`) on a bracket [a, b] of a
+/// function that changes sign there: the root to within `x_tol`, or as soon as |f| ≤ `y_tol`.
+/// `None` when f does not change sign (it never panics or loops: at most 200 steps).
+///
+/// Hand-written because it is the planner's hot path (two nested uses per sample per candidate):
+/// the `roots` crate's version evaluates f at a bracket end again on every step, twice the cost.
 pub(crate) fn brent(a: f64, b: f64, mut f: impl FnMut(f64) -> f64, x_tol: f64, y_tol: f64) -> Option<f64> {
-    let (fa, fb) = (f(a), f(b));
+    let (mut a, mut b) = (a, b);
+    let (mut fa, mut fb) = (f(a), f(b));
     if fa == 0.0 {
         return Some(a);
     }
@@ -134,24 +123,53 @@ pub(crate) fn brent(a: f64, b: f64, mut f: impl FnMut(f64) -> f64, x_tol: f64, y
     if fa.signum() == fb.signum() || !(fa.is_finite() && fb.is_finite()) {
         return None;
     }
-    if let Ok(x) = roots::find_root_brent(a, b, &mut f, &mut Tol { x: x_tol, y: y_tol }) {
-        return Some(x);
-    }
-    let (mut lo, mut hi, mut flo) = (a, b, fa);
+    let (mut c, mut fc) = (b, fb);
+    let (mut d, mut e) = (b - a, b - a);
     for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        let fm = f(mid);
-        if fm == 0.0 || (hi - lo).abs() < x_tol {
-            return Some(mid);
+        if fb.signum() == fc.signum() {
+            (c, fc) = (a, fa);
+            d = b - a;
+            e = d;
         }
-        if fm.signum() == flo.signum() {
-            lo = mid;
-            flo = fm;
+        if fc.abs() < fb.abs() {
+            (a, fa) = (b, fb);
+            (b, fb) = (c, fc);
+            (c, fc) = (a, fa);
+        }
+        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * x_tol;
+        let xm = 0.5 * (c - b);
+        if xm.abs() <= tol || fb.abs() <= y_tol || fb == 0.0 {
+            return Some(b);
+        }
+        if e.abs() >= tol && fa.abs() > fb.abs() {
+            // Inverse quadratic interpolation, or the secant when only two points are distinct.
+            let s = fb / fa;
+            let (mut p, mut q) = if a == c {
+                (2.0 * xm * s, 1.0 - s)
+            } else {
+                let (qq, r) = (fa / fc, fb / fc);
+                (s * (2.0 * xm * qq * (qq - r) - (b - a) * (r - 1.0)), (qq - 1.0) * (r - 1.0) * (s - 1.0))
+            };
+            if p > 0.0 {
+                q = -q;
+            }
+            p = p.abs();
+            if 2.0 * p < (3.0 * xm * q - (tol * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = xm;
+                e = d;
+            }
         } else {
-            hi = mid;
+            d = xm;
+            e = d;
         }
+        (a, fa) = (b, fb);
+        b += if d.abs() > tol { d } else { tol.copysign(xm) };
+        fb = f(b);
     }
-    Some(0.5 * (lo + hi))
+    Some(b)
 }
 
 impl Valve {
@@ -163,15 +181,16 @@ impl Valve {
         breaks.push(1.0);
         breaks.sort_by(f64::total_cmp);
         breaks.dedup();
-        Self { inlet, outlet, bypass, open_at, breaks }
+        let areas_at_breaks = breaks.iter().map(|&x| [inlet.eval(x), outlet.eval(x), bypass.eval(x)]).collect();
+        Self { inlet, outlet, bypass, open_at, breaks, areas_at_breaks }
     }
 
-    /// Supply, inlet and outlet pressures needed at spool x: eqs. (3.20)–(3.22) / (3.40)–(3.46).
+    /// Supply, inlet and outlet pressures needed with inlet and outlet areas a_i, a_o:
+    /// eqs. (3.20)–(3.22) / (3.40)–(3.46).
     ///
     /// Ours: an overrunning load that would pull the inlet below tank pressure is clamped there
     /// (the line would cavitate; the meter-out orifice holds the load back).
-    fn pressures(&self, d: &Demand, x: f64, k: f64, p_tank: f64) -> (f64, f64, f64) {
-        let (ai, ao) = (self.inlet.eval(x), self.outlet.eval(x));
+    fn pressures(d: &Demand, ai: f64, ao: f64, k: f64, p_tank: f64) -> (f64, f64, f64) {
         let p_out = p_tank + (d.q_out / (k * ao)).powi(2);
         let p_in = (d.p_load + d.area_ratio * p_out).max(p_tank);
         let p_s = p_in + (d.q_in / (k * ai)).powi(2);
@@ -189,38 +208,42 @@ impl Valve {
             let p_supply = p_down + (q_supply / (k * a_e)).powi(2);
             return ValveState { spool: 0.0, p_supply, p_in: d.p_hold, p_out: p_tank, q_bypass: q_supply };
         }
-        let state_at = |x: f64| {
-            let (p_s, p_in, p_out) = self.pressures(d, x, k, p_tank);
-            let q_e = k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt();
+        let state = |x: f64, ai: f64, ao: f64, ae: f64| {
+            let (p_s, p_in, p_out) = Self::pressures(d, ai, ao, k, p_tank);
+            let q_e = k * ae * (p_s - p_down).max(0.0).sqrt();
             ValveState { spool: x, p_supply: p_s, p_in, p_out, q_bypass: q_e }
         };
         if q_supply <= d.q_in {
-            return state_at(1.0);
+            return state(1.0, self.inlet.eval(1.0), self.outlet.eval(1.0), self.bypass.eval(1.0));
         }
         let lo = self.open_at + 1e-9;
-        let residual = |x: f64| {
-            let s = state_at(x);
-            s.q_bypass + d.q_in - q_supply
-        };
-        if residual(lo) <= 0.0 {
-            return state_at(lo);
+        let lo_areas = [self.inlet.eval(lo), self.outlet.eval(lo), self.bypass.eval(lo)];
+        let residual = |x: f64, ar: &[f64; 3]| state(x, ar[0], ar[1], ar[2]).q_bypass + d.q_in - q_supply;
+        if residual(lo, &lo_areas) <= 0.0 {
+            return state(lo, lo_areas[0], lo_areas[1], lo_areas[2]);
         }
         // The residual falls monotonically with x; bracket the root between two table breakpoints
-        // (bisection over them), where every area is linear and Brent converges in a few steps.
+        // (bisection over them). There every area is linear, so the root finder below evaluates
+        // them from two end values instead of searching the tables.
         let (mut i_lo, mut i_hi) = (0usize, self.breaks.len() - 1); // residual(breaks[i_hi]) ≤ 0
-        let mut a = lo;
+        let (mut a, mut end_a) = (lo, lo_areas);
         while i_hi > i_lo {
             let mid = (i_lo + i_hi) / 2;
-            if residual(self.breaks[mid]) > 0.0 {
-                a = self.breaks[mid];
+            if residual(self.breaks[mid], &self.areas_at_breaks[mid]) > 0.0 {
+                (a, end_a) = (self.breaks[mid], self.areas_at_breaks[mid]);
                 i_lo = mid + 1;
             } else {
                 i_hi = mid;
             }
         }
-        let b = self.breaks[i_hi];
-        let x = brent(a, b, residual, 1e-12, 0.0).unwrap_or(b);
-        state_at(x)
+        let (b, end_b) = (self.breaks[i_hi], self.areas_at_breaks[i_hi]);
+        let ((ia, ib), (oa, ob), (ea, eb)) = ((end_a[0], end_b[0]), (end_a[1], end_b[1]), (end_a[2], end_b[2]));
+        let piece = |x: f64| {
+            let w = (x - a) / (b - a);
+            state(x, ia + w * (ib - ia), oa + w * (ob - oa), ea + w * (eb - ea))
+        };
+        let x = brent(a, b, |x| piece(x).q_bypass + d.q_in - q_supply, 1e-12, 0.0).unwrap_or(b);
+        piece(x)
     }
 }
 

@@ -475,9 +475,16 @@ pub fn plan(machine: &Machine, req: &PlanRequest, progress: &Progress) -> Result
     let budget = sopts.max_evaluations * opts.runs;
     let mut runs = Vec::new();
     let mut history = Vec::new();
-    let mut best = v0.clone();
     let mut total_evals = 0usize;
-    let fine_time = |h: &[f64]| fine.lambda(h).map(|(l, _)| h.iter().sum::<f64>() * if opts.lambda == LambdaMethod::Exact { l } else { 1.0 });
+    // λ on the fine grid (1 for the one-shot method, whose result is reported as it is) and the
+    // motion time it gives: every reported time is measured there.
+    let fine_scale = |h: &[f64]| -> std::result::Result<(f64, f64), Reject> {
+        let l = if opts.lambda == LambdaMethod::Exact { fine.lambda(h)?.0 } else { 1.0 };
+        Ok((l, l * h.iter().sum::<f64>()))
+    };
+    let mut best = v0.clone();
+    let (mut best_lambda, start_time_s) = fine_scale(&v0).map_err(|r| reject_error(r, &fine, &v0))?;
+    let mut best_time = start_time_s;
     for run in 1..=opts.runs {
         let start = simplex::initial_simplex(&best, opts.mu);
         let base = total_evals;
@@ -497,25 +504,21 @@ pub fn plan(machine: &Machine, req: &PlanRequest, progress: &Progress) -> Result
         }
         total_evals += result.evaluations;
         history.extend(hist_run);
-        // Runs are compared on the fine grid, where every reported time is measured.
-        let start_time = fine_time(&best).unwrap_or(result.start_value);
-        let mut final_time = start_time;
+        // Runs are compared on the fine grid.
+        let start_time = best_time;
         if result.best.value.is_finite()
-            && let Ok(t) = fine_time(&result.best.point)
-            && t <= start_time
+            && let Ok((l, t)) = fine_scale(&result.best.point)
+            && t <= best_time
         {
-            best = result.best.point.clone();
-            final_time = t;
+            (best, best_lambda, best_time) = (result.best.point.clone(), l, t);
         }
-        runs.push(RunSummary { start_time_s: start_time, final_time_s: final_time, evaluations: result.evaluations, converged: result.stop == Stop::Converged });
+        runs.push(RunSummary { start_time_s: start_time, final_time_s: best_time, evaluations: result.evaluations, converged: result.stop == Stop::Converged });
     }
 
     // Final timing, exactly feasible on the fine grid.
-    let (lam_fine, _) = fine.lambda(&best).map_err(|r| reject_error(r, &fine, &best))?;
-    let h_final: Vec<f64> = if opts.lambda == LambdaMethod::Exact { best.iter().map(|h| h * lam_fine).collect() } else { best.clone() };
+    let h_final: Vec<f64> = best.iter().map(|h| h * best_lambda).collect();
     let trajectory = Trajectory::new(joints, &h_final);
     let samples = evaluate(machine, &trajectory, req.payload_kg, fine.per_segment);
-    let start_time_s = fine_time(&v0).unwrap_or(v0.iter().sum());
     Ok(Plan {
         knots_xyz: path.xyz,
         knots_joint: path.joints.clone(),

@@ -79,8 +79,7 @@ impl Prepared {
             .iter()
             .map(|&(seg, tau)| {
                 let state = traj.at_segment(seg, tau);
-                let t_dyn = chain.inverse_dynamics(&state.pos, &state.vel, &state.acc, 0.0);
-                let t_grav = chain.inverse_dynamics(&state.pos, &[0.0; 3], &[0.0; 3], 1.0);
+                let (t_dyn, t_grav) = chain.inverse_dynamics_split(&state.pos, &state.vel, &state.acc);
                 PreparedSample { seg, tau, state, t_dyn, t_grav }
             })
             .collect();
