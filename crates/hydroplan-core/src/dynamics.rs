@@ -194,30 +194,45 @@ impl Chain {
         Some(c)
     }
 
+    /// Rotation and offset of each moving link in its parent's frame at joint angles q.
+    fn link_transforms(&self, q: &Joints) -> [(Matrix3<f64>, Vector3<f64>); 3] {
+        std::array::from_fn(|i| {
+            let iso = self.parent_from_child(i, q[i]);
+            (iso.rotation.to_rotation_matrix().into_inner(), iso.translation.vector)
+        })
+    }
+
     /// Joint torques for θ, θ̇, θ̈ with gravity scaled by `gravity_scale` (1 = real, 0 = none),
     /// eq. (2.1) by recursive Newton–Euler (Luh, Walker and Paul 1980).
     pub fn inverse_dynamics(&self, q: &Joints, qd: &Joints, qdd: &Joints, gravity_scale: f64) -> Joints {
+        self.newton_euler(&self.link_transforms(q), qd, qdd, gravity_scale)
+    }
+
+    /// M θ̈ + C(θ, θ̇) and G(θ) separately, eq. (2.1): the two parts that time scaling multiplies by
+    /// 1/λ² and by 1 (Sec. 3.1.2); the link transforms are computed once for both.
+    pub fn inverse_dynamics_split(&self, q: &Joints, qd: &Joints, qdd: &Joints) -> (Joints, Joints) {
+        let tf = self.link_transforms(q);
+        (self.newton_euler(&tf, qd, qdd, 0.0), self.newton_euler(&tf, &[0.0; 3], &[0.0; 3], 1.0))
+    }
+
+    /// The two recursions of the Newton–Euler method, outward (velocities, accelerations) and
+    /// inward (forces, moments), in link frames.
+    fn newton_euler(&self, tf: &[(Matrix3<f64>, Vector3<f64>); 3], qd: &Joints, qdd: &Joints, gravity_scale: f64) -> Joints {
         const N: usize = 3;
         debug_assert_eq!(self.joints.len(), N);
         let mut w = [Vector3::zeros(); N];
         let mut wd = [Vector3::zeros(); N];
         let mut vd = [Vector3::zeros(); N];
-        let mut rot = [Matrix3::identity(); N];
-        let mut pos = [Vector3::zeros(); N];
         // The base accelerates upwards at g instead of gravity pulling every link down.
         let (mut w_p, mut wd_p, mut vd_p) = (Vector3::zeros(), Vector3::zeros(), -self.gravity * gravity_scale);
         for i in 0..N {
-            let iso = self.parent_from_child(i, q[i]);
-            let r = iso.rotation.to_rotation_matrix().into_inner();
-            let p = iso.translation.vector;
+            let (r, p) = &tf[i];
             let rt = r.transpose();
             let a = self.joints[i].axis;
             let w_in = rt * w_p;
             w[i] = w_in + a * qd[i];
             wd[i] = rt * wd_p + w_in.cross(&(a * qd[i])) + a * qdd[i];
-            vd[i] = rt * (vd_p + wd_p.cross(&p) + w_p.cross(&w_p.cross(&p)));
-            rot[i] = r;
-            pos[i] = p;
+            vd[i] = rt * (vd_p + wd_p.cross(p) + w_p.cross(&w_p.cross(p)));
             (w_p, wd_p, vd_p) = (w[i], wd[i], vd[i]);
         }
         let mut tau = [0.0; N];
@@ -228,7 +243,8 @@ impl Chain {
             let f_i = vdc * b.mass;
             let n_i = b.inertia * wd[i] + w[i].cross(&(b.inertia * w[i]));
             let (f_child, n_child, p_child) = if i + 1 < N {
-                (rot[i + 1] * f_c, rot[i + 1] * n_c, pos[i + 1])
+                let (r, p) = &tf[i + 1];
+                (r * f_c, r * n_c, *p)
             } else {
                 (Vector3::zeros(), Vector3::zeros(), Vector3::zeros())
             };
@@ -239,15 +255,6 @@ impl Chain {
             n_c = n;
         }
         tau
-    }
-
-    /// M θ̈ + C(θ, θ̇) and G(θ) separately, eq. (2.1): the two parts that time scaling multiplies by
-    /// 1/λ² and by 1 (Sec. 3.1.2). Torques are linear in the base acceleration, so the gravity
-    /// part is the difference of two recursions.
-    pub fn inverse_dynamics_split(&self, q: &Joints, qd: &Joints, qdd: &Joints) -> (Joints, Joints) {
-        let total = self.inverse_dynamics(q, qd, qdd, 1.0);
-        let grav = self.inverse_dynamics(q, &[0.0; 3], &[0.0; 3], 1.0);
-        (std::array::from_fn(|i| total[i] - grav[i]), grav)
     }
 
     /// Joint-space mass matrix M(θ) of eq. (2.1), column by column from unit accelerations.
@@ -334,6 +341,19 @@ mod tests {
         // The actuator must supply the opposite of the weights' moment.
         assert_relative_eq!(tau[1], -moment, max_relative = 1e-10);
         assert!(tau[1] > 0.0, "holding the boom up needs positive boom torque");
+    }
+
+    #[test]
+    fn split_parts_add_up_and_scale_as_time_scaling_says() {
+        // T(θ, uθ', u²θ'') = u² (Mθ'' + C(θ, θ')) + G(θ): the identity exact λ relies on.
+        let c = chain().with_point_mass(1200.0, "end_effector").unwrap();
+        let (q, qd, qdd) = ([0.2, 0.1, -1.6], [0.4, -0.2, 0.3], [-0.5, 0.9, 0.2]);
+        let (dynamic, gravity) = c.inverse_dynamics_split(&q, &qd, &qdd);
+        let u = 1.7;
+        let full = c.inverse_dynamics(&q, &qd.map(|v| v * u), &qdd.map(|a| a * u * u), 1.0);
+        for i in 0..3 {
+            assert_relative_eq!(full[i], u * u * dynamic[i] + gravity[i], max_relative = 1e-10);
+        }
     }
 
     #[test]

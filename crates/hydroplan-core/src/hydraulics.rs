@@ -213,7 +213,8 @@ impl Valve {
             let q_e = k * ae * (p_s - p_down).max(0.0).sqrt();
             ValveState { spool: x, p_supply: p_s, p_in, p_out, q_bypass: q_e }
         };
-        if q_supply <= d.q_in {
+        // Saturated (also when the excess is rounding noise of Q_need − Q_sw).
+        if q_supply <= d.q_in * (1.0 + 1e-12) {
             return state(1.0, self.inlet.eval(1.0), self.outlet.eval(1.0), self.bypass.eval(1.0));
         }
         let lo = self.open_at + 1e-9;
@@ -402,6 +403,34 @@ impl Hydraulics {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn brent_finds_bracketed_roots_and_refuses_unbracketed_ones() {
+        let r = brent(0.0, 2.0, |x| x * x * x - 2.0, 1e-14, 0.0).unwrap();
+        assert_relative_eq!(r, 2f64.cbrt(), epsilon = 1e-12);
+        assert!(brent(2.0, 3.0, |x| x * x - 2.0, 1e-12, 0.0).is_none());
+        // A kinked, piecewise function still converges.
+        let r = brent(-1.0, 1.0, |x| if x < 0.3 { 1.0 - x / 0.3 } else { -(x - 0.3) }, 1e-13, 0.0).unwrap();
+        assert_relative_eq!(r, 0.3, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn operating_point_satisfies_the_flow_balances_and_the_pump_curve() {
+        // Eqs. (3.12), (3.25), (3.31) and (3.23) at the solved point, for a mid-motion demand.
+        let m = crate::machine::Machine::bundled().unwrap();
+        let h = &m.hydraulics;
+        let d = [h.swing.demand(0.1, 3e4, h.p_tank), h.boom.demand(0.1, 0.06, 1e5, h.p_tank), h.stick.demand(-1.4, -0.04, -3e4, h.p_tank)];
+        let op = h.operating_point(&d);
+        assert!(op.k == 1.0 && op.q_pump >= op.q_need);
+        let [sw, bo, st] = op.valves;
+        assert_relative_eq!(bo.q_bypass + d[1].q_in, op.q_pump, max_relative = 1e-9); // (3.12)
+        assert_relative_eq!(sw.q_bypass + d[0].q_in, op.q_pump, max_relative = 1e-9); // (3.25)
+        assert_relative_eq!(st.q_bypass + d[2].q_in, sw.q_bypass, max_relative = 1e-9); // (3.31)
+        assert_relative_eq!(op.q_pump, h.pump.flow(op.p1 + op.p2), max_relative = 1e-9); // (3.23)
+        // Orifice law (3.26) across the swing valve's inlet.
+        let ai = h.valves[0].inlet.eval(sw.spool);
+        assert_relative_eq!(d[0].q_in, h.k * ai * (op.p2 - sw.p_in).sqrt(), max_relative = 1e-9);
+    }
 
     #[test]
     fn table_interpolates_and_clamps() {

@@ -130,10 +130,17 @@ impl Prepared {
         }
         need.sort_by(|a, b| b.1.total_cmp(&a.1));
         let margin = |i: usize, u: f64| hyd.margin(&self.samples[i].demand(hyd, u));
+        // The speed at which each sample was last found feasible: a pass re-checks only samples
+        // verified at another speed, so nothing is assumed about how the margin varies with u.
+        let mut verified = vec![f64::NAN; self.samples.len()];
         for _pass in 0..8 {
             let mut changed = false;
             for &(i, _) in &need {
+                if verified[i] == u {
+                    continue;
+                }
                 if margin(i, u) <= 0.0 {
+                    verified[i] = u;
                     continue;
                 }
                 // Find a feasible lower end, then the root between.
@@ -155,14 +162,14 @@ impl Prepared {
                     k += 1;
                 }
                 u = if margin(i, r) > 0.0 { lo } else { r };
+                verified[i] = u;
                 changed = true;
             }
             if !changed {
                 return Some(1.0 / u);
             }
         }
-        // Non-monotone margins kept moving the answer; fall back to the last fully verified u.
-        need.iter().all(|&(i, _)| margin(i, u) <= 0.0).then(|| 1.0 / u)
+        None
     }
 }
 
