@@ -34,10 +34,10 @@ fn bench(c: &mut Criterion) {
     let h = first.intervals().to_vec();
     let tr = Trajectory::new(&joints, &h);
     let pts = tr.sample_points(req.options.samples_per_segment);
-    let prepared = Prepared::new(&chain, &tr, &pts);
+    let prepared = Prepared::new(&chain, &m.hydraulics, &tr, &pts);
     let mut g = c.benchmark_group("evaluation");
     g.bench_function("spline", |b| b.iter(|| Trajectory::new(&joints, &h)));
-    g.bench_function("dynamics_all_samples", |b| b.iter(|| Prepared::new(&chain, &tr, &pts)));
+    g.bench_function("dynamics_all_samples", |b| b.iter(|| Prepared::new(&chain, &m.hydraulics, &tr, &pts)));
     g.bench_function("exact_lambda", |b| b.iter(|| prepared.exact_lambda(&m.hydraulics)));
     g.bench_function("one_shot_lambda", |b| b.iter(|| prepared.one_shot_lambda(&m.hydraulics)));
     g.finish();

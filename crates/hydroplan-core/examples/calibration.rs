@@ -33,7 +33,7 @@ fn main() -> Result<(), hydroplan_core::Error> {
     for payload in [0.0, 500.0, 5000.0] {
         let chain = m.chain_with_payload(payload);
         let tr = Trajectory::new(&knots, &v0);
-        let p = Prepared::new(&chain, &tr, &tr.sample_points(12));
+        let p = Prepared::new(&chain, &m.hydraulics, &tr, &tr.sample_points(12));
         let exact = p.exact_lambda(&m.hydraulics).unwrap_or(f64::NAN);
         let one = p.one_shot_lambda(&m.hydraulics);
         let total: f64 = v0.iter().sum();

@@ -72,7 +72,11 @@ impl Cylinder {
 
     /// What the cylinder needs to move its joint at θ̇ against joint torque T (eqs. 2.3, 2.7, 2.25).
     pub fn demand(&self, theta: f64, theta_dot: f64, torque: f64, p_tank: f64) -> Demand {
-        let j = self.jacobian(theta);
+        self.demand_with_jacobian(self.jacobian(theta), theta_dot, torque, p_tank)
+    }
+
+    /// [`Cylinder::demand`] with J(θ) already known (it does not change with the time scale).
+    pub fn demand_with_jacobian(&self, j: f64, theta_dot: f64, torque: f64, p_tank: f64) -> Demand {
         let x_dot = j * theta_dot; // eq. (2.7)
         let force = torque / j; // eq. (2.3): force along extension
         let p_hold = if force >= 0.0 { force / self.area_cap } else { -force / self.area_rod } + p_tank;

@@ -112,8 +112,13 @@ pub struct ValveState {
 /// Hand-written because it is the planner's hot path (two nested uses per sample per candidate):
 /// the `roots` crate's version evaluates f at a bracket end again on every step, twice the cost.
 pub(crate) fn brent(a: f64, b: f64, mut f: impl FnMut(f64) -> f64, x_tol: f64, y_tol: f64) -> Option<f64> {
-    let (mut a, mut b) = (a, b);
-    let (mut fa, mut fb) = (f(a), f(b));
+    let (fa, fb) = (f(a), f(b));
+    brent_from(a, fa, b, fb, f, x_tol, y_tol)
+}
+
+/// [`brent`] when f(a) and f(b) are already known.
+pub(crate) fn brent_from(a: f64, fa: f64, b: f64, fb: f64, mut f: impl FnMut(f64) -> f64, x_tol: f64, y_tol: f64) -> Option<f64> {
+    let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
     if fa == 0.0 {
         return Some(a);
     }
@@ -220,21 +225,25 @@ impl Valve {
         let lo = self.open_at + 1e-9;
         let lo_areas = [self.inlet.eval(lo), self.outlet.eval(lo), self.bypass.eval(lo)];
         let residual = |x: f64, ar: &[f64; 3]| state(x, ar[0], ar[1], ar[2]).q_bypass + d.q_in - q_supply;
-        if residual(lo, &lo_areas) <= 0.0 {
+        let r_lo = residual(lo, &lo_areas);
+        if r_lo <= 0.0 {
             return state(lo, lo_areas[0], lo_areas[1], lo_areas[2]);
         }
         // The residual falls monotonically with x; bracket the root between two table breakpoints
         // (bisection over them). There every area is linear, so the root finder below evaluates
         // them from two end values instead of searching the tables.
-        let (mut i_lo, mut i_hi) = (0usize, self.breaks.len() - 1); // residual(breaks[i_hi]) ≤ 0
-        let (mut a, mut end_a) = (lo, lo_areas);
+        let (mut i_lo, mut i_hi) = (0usize, self.breaks.len() - 1);
+        let (mut a, mut end_a, mut r_a) = (lo, lo_areas, r_lo);
+        let mut r_b = residual(1.0, &self.areas_at_breaks[i_hi]);
         while i_hi > i_lo {
             let mid = (i_lo + i_hi) / 2;
-            if residual(self.breaks[mid], &self.areas_at_breaks[mid]) > 0.0 {
-                (a, end_a) = (self.breaks[mid], self.areas_at_breaks[mid]);
+            let r = residual(self.breaks[mid], &self.areas_at_breaks[mid]);
+            if r > 0.0 {
+                (a, end_a, r_a) = (self.breaks[mid], self.areas_at_breaks[mid], r);
                 i_lo = mid + 1;
             } else {
                 i_hi = mid;
+                r_b = r;
             }
         }
         let (b, end_b) = (self.breaks[i_hi], self.areas_at_breaks[i_hi]);
@@ -243,7 +252,7 @@ impl Valve {
             let w = (x - a) / (b - a);
             state(x, ia + w * (ib - ia), oa + w * (ob - oa), ea + w * (eb - ea))
         };
-        let x = brent(a, b, |x| piece(x).q_bypass + d.q_in - q_supply, 1e-12, 0.0).unwrap_or(b);
+        let x = brent_from(a, r_a, b, r_b, |x| piece(x).q_bypass + d.q_in - q_supply, 1e-12, 0.0).unwrap_or(b);
         piece(x)
     }
 }

@@ -374,7 +374,7 @@ impl Converter<'_> {
         }
         let tr = Trajectory::new(self.joints, h);
         let pts = tr.sample_points(self.per_segment);
-        let prepared = Prepared::new(self.chain, &tr, &pts);
+        let prepared = Prepared::new(self.chain, &self.machine.hydraulics, &tr, &pts);
         for (i, s) in prepared.samples.iter().enumerate() {
             for j in 1..3 {
                 if let Some(l) = self.machine.kinematics.limits[j] {

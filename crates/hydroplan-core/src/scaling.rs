@@ -10,7 +10,7 @@
 //! once per sample and the search over u never re-runs the dynamics.
 
 use crate::dynamics::Chain;
-use crate::hydraulics::{CircuitDemand, Hydraulics, brent};
+use crate::hydraulics::{CircuitDemand, Hydraulics, brent_from};
 use crate::kinematics::Joints;
 use crate::spline::{JointState, Trajectory};
 
@@ -27,6 +27,8 @@ pub struct PreparedSample {
     pub t_dyn: Joints,
     /// Gravity torques G(θ) (N m), eq. (2.1).
     pub t_grav: Joints,
+    /// J(θ) of the boom and stick cylinders, eq. (2.8).
+    pub jacobians: [f64; 2],
 }
 
 /// A trajectory's samples prepared for evaluating any time scale quickly.
@@ -50,11 +52,11 @@ impl PreparedSample {
     /// What the three actuators ask of the circuit at speed factor u (eqs. 2.3, 2.7, 2.18–2.25).
     pub fn demand(&self, hyd: &Hydraulics, u: f64) -> CircuitDemand {
         let t = self.torque(u);
-        let (q, qd) = (&self.state.pos, self.state.vel.map(|v| v * u));
+        let qd = self.state.vel.map(|v| v * u);
         [
             hyd.swing.demand(qd[0], t[0], hyd.p_tank),
-            hyd.boom.demand(q[1], qd[1], t[1], hyd.p_tank),
-            hyd.stick.demand(q[2], qd[2], t[2], hyd.p_tank),
+            hyd.boom.demand_with_jacobian(self.jacobians[0], qd[1], t[1], hyd.p_tank),
+            hyd.stick.demand_with_jacobian(self.jacobians[1], qd[2], t[2], hyd.p_tank),
         ]
     }
 }
@@ -74,13 +76,14 @@ pub struct HoldViolation {
 
 impl Prepared {
     /// Samples `traj` at the given points and runs the dynamics once per sample.
-    pub fn new(chain: &Chain, traj: &Trajectory, points: &[(usize, f64)]) -> Self {
+    pub fn new(chain: &Chain, hyd: &Hydraulics, traj: &Trajectory, points: &[(usize, f64)]) -> Self {
         let samples = points
             .iter()
             .map(|&(seg, tau)| {
                 let state = traj.at_segment(seg, tau);
                 let (t_dyn, t_grav) = chain.inverse_dynamics_split(&state.pos, &state.vel, &state.acc);
-                PreparedSample { seg, tau, state, t_dyn, t_grav }
+                let jacobians = [hyd.boom.jacobian(state.pos[1]), hyd.stick.jacobian(state.pos[2])];
+                PreparedSample { seg, tau, state, t_dyn, t_grav, jacobians }
             })
             .collect();
         Self { samples }
@@ -139,21 +142,24 @@ impl Prepared {
                 if verified[i] == u {
                     continue;
                 }
-                if margin(i, u) <= 0.0 {
+                let m_u = margin(i, u);
+                if m_u <= 0.0 {
                     verified[i] = u;
                     continue;
                 }
                 // Find a feasible lower end, then the root between.
                 let mut lo = u * 0.5;
+                let mut m_lo = margin(i, lo);
                 let mut tries = 0;
-                while margin(i, lo) > 0.0 {
+                while m_lo > 0.0 {
                     lo *= 0.5;
+                    m_lo = margin(i, lo);
                     tries += 1;
                     if tries > 60 {
                         return None;
                     }
                 }
-                let root = brent(lo, u, |x| margin(i, x), 1e-10 * u, 0.0).unwrap_or(lo);
+                let root = brent_from(lo, m_lo, u, m_u, |x| margin(i, x), 1e-10 * u, 0.0).unwrap_or(lo);
                 // Step to the feasible side of the root.
                 let mut r = root.min(u);
                 let mut k = 0;
@@ -202,16 +208,16 @@ mod tests {
             let chain = m.chain_with_payload(payload);
             let tr = Trajectory::new(&table_4_2(), &[0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43]);
             let pts = tr.sample_points(12);
-            let lam = Prepared::new(&chain, &tr, &pts).exact_lambda(hyd).unwrap();
+            let lam = Prepared::new(&chain, hyd, &tr, &pts).exact_lambda(hyd).unwrap();
             // Re-sample the scaled trajectory from scratch: feasible everywhere, binding once.
             let scaled = tr.scaled(lam);
-            let p = Prepared::new(&chain, &scaled, &scaled.sample_points(12));
+            let p = Prepared::new(&chain, hyd, &scaled, &scaled.sample_points(12));
             let worst = p.samples.iter().map(|s| hyd.margin(&s.demand(hyd, 1.0))).fold(f64::NEG_INFINITY, f64::max);
             assert!(worst <= 1e-9, "payload {payload}: worst margin {worst}");
             assert!(worst > -1e-6, "payload {payload}: limit never binds (worst margin {worst})");
             // The scaled-by-λ motion is exactly as fast as allowed: 0.1 % faster is infeasible.
             let faster = tr.scaled(lam * 0.999);
-            let pf = Prepared::new(&chain, &faster, &faster.sample_points(12));
+            let pf = Prepared::new(&chain, hyd, &faster, &faster.sample_points(12));
             assert!(pf.samples.iter().any(|s| hyd.margin(&s.demand(hyd, 1.0)) > 0.0));
         }
     }
@@ -221,10 +227,10 @@ mod tests {
         let m = Machine::bundled().unwrap();
         let chain = m.chain_with_payload(0.0);
         let tr = Trajectory::new(&table_4_2(), &[10.0; 7]);
-        let lam = Prepared::new(&chain, &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
+        let lam = Prepared::new(&chain, &m.hydraulics, &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
         assert!(lam < 1.0, "a 70 s motion must be sped up, got λ = {lam}");
         // The one-shot λ of the thesis never speeds up (k is capped at 1).
-        let one = Prepared::new(&chain, &tr, &tr.sample_points(12)).one_shot_lambda(&m.hydraulics);
+        let one = Prepared::new(&chain, &m.hydraulics, &tr, &tr.sample_points(12)).one_shot_lambda(&m.hydraulics);
         assert_eq!(one, 1.0);
     }
 
@@ -232,7 +238,7 @@ mod tests {
     fn heavier_payload_needs_a_larger_lambda() {
         let m = Machine::bundled().unwrap();
         let tr = Trajectory::new(&table_4_2(), &[1.0; 7]);
-        let lam = |kg: f64| Prepared::new(&m.chain_with_payload(kg), &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
+        let lam = |kg: f64| Prepared::new(&m.chain_with_payload(kg), &m.hydraulics, &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
         let (a, b, c) = (lam(0.0), lam(500.0), lam(5000.0));
         assert!(a < b && b < c, "λ(0) = {a}, λ(500) = {b}, λ(5000) = {c}");
     }
