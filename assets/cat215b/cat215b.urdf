@@ -23,8 +23,9 @@
       m L^2 / 12 = 1800 * 5.19^2 / 12 ~ 4 040 kg m^2.
     stick 900 kg (1.3 m tail + 1.8 m arm, incl. the stick cylinder's rod half): centre of mass
       0.4 m ahead of the stick pin; 900 * 3.1^2 / 12 ~ 720 kg m^2.
-    grapple 800 kg (a typical log grapple), lumped at the stick tip as the inertial of the fixed
-      end_effector link with a small own inertia (0.3 m radius of gyration: 800 * 0.3^2 = 72).
+    grapple 650 kg (log grapples with rotator for this class weigh 500-900 kg), lumped at the
+      stick tip as the inertial of the fixed end_effector link with a small own inertia (0.3 m
+      radius of gyration: 650 * 0.3^2 ~ 59).
   The payload is a point mass at end_effector's origin, added by the planner.
 
   Visuals are primitive shapes, sized to read right on screen.
@@ -131,8 +132,8 @@
   <link name="end_effector">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="800"/>
-      <inertia ixx="72" ixy="0" ixz="0" iyy="72" iyz="0" izz="72"/>
+      <mass value="650"/>
+      <inertia ixx="59" ixy="0" ixz="0" iyy="59" iyz="0" izz="59"/>
     </inertial>
     <visual>
       <!-- rotator and grapple tines hanging below the tip -->

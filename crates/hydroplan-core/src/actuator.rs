@@ -139,7 +139,7 @@ mod tests {
     fn boom() -> Cylinder {
         let a = std::f64::consts::PI * 0.06f64.powi(2) * 2.0;
         let rod = a - std::f64::consts::PI * 0.0425f64.powi(2) * 2.0;
-        Cylinder { count: 2.0, area_cap: a, area_rod: rod, lp: 0.6, lr: 2.1, delta1: 285f64.to_radians(), delta2: (-30f64).to_radians(), retracted_length: 1.756, stroke: 0.7 }
+        Cylinder { count: 2.0, area_cap: a, area_rod: rod, lp: 1.1, lr: 2.95, delta1: 279f64.to_radians(), delta2: (-57f64).to_radians(), retracted_length: 1.909, stroke: 1.19 }
     }
 
     #[test]

@@ -30,7 +30,7 @@ impl Body {
     /// This body seen from a frame in which its own frame sits at `pose` (rotation + offset).
     pub fn transformed(&self, pose: &Isometry3<f64>) -> Self {
         let r = pose.rotation.to_rotation_matrix();
-        Self { mass: self.mass, com: pose * nalgebra::Point3::from(self.com).coords, inertia: r * self.inertia * r.transpose() }
+        Self { mass: self.mass, com: (pose * nalgebra::Point3::from(self.com)).coords, inertia: r * self.inertia * r.transpose() }
     }
 
     /// The rigid union of two bodies (parallel-axis theorem).
@@ -324,6 +324,29 @@ mod tests {
     }
 
     #[test]
+    fn static_torques_match_hand_computed_moments_in_the_plane() {
+        // Boom and stick horizontal (θ2 = θ3 = 0): every centre of mass lies on the boom's line,
+        // so the torques are plain mass × g × lever, computed here from the URDF's numbers alone.
+        let c = chain();
+        let g = 9.80665;
+        let tau = c.inverse_dynamics(&[0.0; 3], &[0.0; 3], &[0.0; 3], 1.0);
+        let stick = 900.0 * g * 0.4 + 650.0 * g * 1.8;
+        let boom = 1800.0 * g * 2.6 + 900.0 * g * (5.19 + 0.4) + 650.0 * g * (5.19 + 1.8);
+        assert_relative_eq!(tau[2], stick, max_relative = 1e-12);
+        assert_relative_eq!(tau[1], boom, max_relative = 1e-12);
+        // Stick folded straight down (θ3 = −90°): no stick torque from gravity, and a pure stick
+        // acceleration α needs α times the stick's inertia about its pin, by hand from the URDF:
+        // Iyy + m d² of the stick (720 + 900 · 0.4²) and the grapple (59 + 650 · 1.8²).
+        let q = [0.0, 0.0, -std::f64::consts::FRAC_PI_2];
+        let tau = c.inverse_dynamics(&q, &[0.0; 3], &[0.0; 3], 1.0);
+        assert!(tau[2].abs() < 1e-9);
+        let alpha = 0.7;
+        let tau = c.inverse_dynamics(&q, &[0.0; 3], &[0.0, 0.0, alpha], 1.0);
+        let i_pin = 720.0 + 900.0 * 0.4f64.powi(2) + 59.0 + 650.0 * 1.8f64.powi(2);
+        assert_relative_eq!(tau[2], alpha * i_pin, max_relative = 1e-12);
+    }
+
+    #[test]
     fn static_boom_torque_equals_moment_of_weights() {
         let c = chain();
         let q = [0.0, 0.3, -1.2];
@@ -369,7 +392,17 @@ mod tests {
     fn urdf_chain_has_three_joints_and_the_grapple_merged_into_the_stick() {
         let c = chain();
         assert_eq!(c.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["swing", "boom", "stick"]);
-        assert_relative_eq!(c.bodies[2].mass, 900.0 + 800.0);
+        assert_relative_eq!(c.bodies[2].mass, 900.0 + 650.0);
+        // Centres of mass are the URDF's <inertial><origin>, the grapple's merged in at the tip
+        // (values from the file: upper (-0.9, 0, -0.3), boom (2.6, 0, 0.3), stick (0.4, 0, 0),
+        // grapple 650 kg at (1.8, 0, 0)).
+        assert_relative_eq!(c.bodies[0].com, Vector3::new(-0.9, 0.0, -0.3), epsilon = 1e-12);
+        assert_relative_eq!(c.bodies[1].com, Vector3::new(2.6, 0.0, 0.3), epsilon = 1e-12);
+        assert_relative_eq!(c.bodies[2].com, Vector3::new((900.0 * 0.4 + 650.0 * 1.8) / 1550.0, 0.0, 0.0), epsilon = 1e-12);
+        // Parallel-axis: the merged stick's inertia about y grows by m d² of both parts.
+        let d_stick: f64 = 0.4 - c.bodies[2].com.x;
+        let d_grapple: f64 = 1.8 - c.bodies[2].com.x;
+        assert_relative_eq!(c.bodies[2].inertia[(1, 1)], 720.0 + 59.0 + 900.0 * d_stick.powi(2) + 650.0 * d_grapple.powi(2), max_relative = 1e-12);
         assert!(c.fixed_link("end_effector").is_some());
     }
 }

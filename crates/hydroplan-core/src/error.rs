@@ -25,7 +25,7 @@ pub enum Error {
     #[error("payload {payload_kg} kg is negative; give 0 kg or more")]
     NegativePayload { payload_kg: f64 },
     /// Holding the payload somewhere on the path needs more than the relief pressure.
-    #[error("payload too heavy: near knot {knot} the {actuator} needs {pressure_mpa:.1} MPa just to hold it, above the {relief_mpa:.1} MPa relief; lighten the payload or bring the path closer")]
+    #[error("payload too heavy: near knot {knot} the {actuator} would need {pressure_mpa:.1} MPa just to hold it, above the {relief_mpa:.1} MPa relief; lighten the payload or bring the path closer")]
     PayloadTooHeavy { knot: usize, actuator: &'static str, pressure_mpa: f64, relief_mpa: f64 },
     /// An option of the request is out of range.
     #[error("option {name} = {value} is invalid: {reason}")]

@@ -344,7 +344,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("hydroplan-bad-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let good = std::fs::read_to_string(Machine::bundled().unwrap().urdf_path.with_file_name("hydraulics.toml")).unwrap();
-        let bad = good.replace("[8.46, 200.0],", "[8.46, 250.0],");
+        let bad = good.replace("[11.7, 200.0],", "[11.7, 250.0],");
         assert_ne!(bad, good);
         std::fs::write(dir.join("hydraulics.toml"), bad).unwrap();
         std::fs::copy(Machine::bundled().unwrap().urdf_path, dir.join("cat215b.urdf")).unwrap();

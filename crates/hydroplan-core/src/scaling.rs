@@ -239,7 +239,8 @@ mod tests {
         let m = Machine::bundled().unwrap();
         let tr = Trajectory::new(&table_4_2(), &[1.0; 7]);
         let lam = |kg: f64| Prepared::new(&m.chain_with_payload(kg), &m.hydraulics, &tr, &tr.sample_points(12)).exact_lambda(&m.hydraulics).unwrap();
-        let (a, b, c) = (lam(0.0), lam(500.0), lam(5000.0));
-        assert!(a < b && b < c, "λ(0) = {a}, λ(500) = {b}, λ(5000) = {c}");
+        // Where only the flow limit binds a light payload changes nothing; heavier never helps.
+        let (a, b, c) = (lam(0.0), lam(2000.0), lam(5000.0));
+        assert!(a <= b && b <= c && a < c, "λ(0) = {a}, λ(2000) = {b}, λ(5000) = {c}");
     }
 }
