@@ -52,7 +52,7 @@ struct PlanArgs {
     /// Preset file (presets/*.toml).
     preset: PathBuf,
     /// Payload at the grapple (kg); overrides the preset's.
-    #[arg(long, value_name = "KG")]
+    #[arg(long, value_name = "KG", allow_hyphen_values = true)]
     payload: Option<f64>,
     /// Re-sample the path to this many knots (equal arc length).
     #[arg(long, value_name = "N")]
@@ -83,7 +83,7 @@ struct StudyArgs {
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     /// Payload for `study knots` (kg); overrides the preset's.
-    #[arg(long, value_name = "KG")]
+    #[arg(long, value_name = "KG", allow_hyphen_values = true)]
     payload: Option<f64>,
     #[command(flatten)]
     common: Common,
@@ -168,7 +168,8 @@ fn plan_cmd(a: &PlanArgs) -> Result<()> {
     let req = PlanRequest { knots, payload_kg: payload, options: options(&a.common) };
     let p = plan_with_progress(&machine, &req, "planning")?;
     let name = preset.name.clone().unwrap_or_else(|| a.preset.display().to_string());
-    println!("{name}: {} knots, payload {payload} kg, {} λ", p.knots_joint.len(), p.lambda_method.name());
+    println!("{name}");
+    println!("  {} knots, payload {payload} kg, {} λ", p.knots_joint.len(), p.lambda_method.name());
     println!("  lower bound V0' (3.48):  {} s (sum {:.3} s)", fmt_list(&p.v0_lower_bound), p.v0_lower_bound.iter().sum::<f64>());
     println!("  first feasible vertex:   {:.3} s (λ = {:.3})", p.start_time_s, p.lambda_v0);
     for (i, r) in p.runs.iter().enumerate() {

@@ -1,0 +1,118 @@
+//! The headless command line: `hydroplan plan` and `hydroplan study`, their exports and their
+//! errors, run as a user runs them (the real binary).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_hydroplan"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn preset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets").join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hydroplan-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+const COLUMNS: &str = "t_s,swing_deg,boom_deg,stick_deg,swing_vel_deg_s,boom_vel_deg_s,stick_vel_deg_s,swing_acc_deg_s2,boom_acc_deg_s2,stick_acc_deg_s2,swing_torque_nm,boom_torque_nm,stick_torque_nm,x_m,y_m,z_m,q_swing_lpm,q_boom_lpm,q_stick_lpm,q_pump_lpm,p1_mpa,p2_mpa,spool_swing,spool_boom,spool_stick,k1,k2,k";
+
+#[test]
+fn plan_prints_a_summary_and_writes_csv_and_json_that_agree() {
+    let (csv, json) = (tmp("ex1.csv"), tmp("ex1.json"));
+    let out = bin().args(["plan"]).arg(preset("example1_pick_and_place.toml")).arg("--csv").arg(&csv).arg("--json").arg(&json).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for word in ["motion time", "run 1", "run 2", "evaluations", "planning time"] {
+        assert!(text.contains(word), "summary lacks '{word}':\n{text}");
+    }
+    let csv_text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = csv_text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with(COLUMNS), "{header}");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!(rows.len() >= 500);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let motion = v["motion_time_s"].as_f64().unwrap();
+    // t = 0 first, T last, every knot time present, k = 1 (feasible) everywhere.
+    assert_eq!(rows[0][0], 0.0);
+    assert!((rows.last().unwrap()[0] - motion).abs() < 1e-6);
+    for kt in v["knot_times_s"].as_array().unwrap() {
+        let kt = kt.as_f64().unwrap();
+        assert!(rows.iter().any(|r| (r[0] - kt).abs() < 1e-6), "no row at knot time {kt}");
+    }
+    assert!(rows.iter().all(|r| r[27] >= 1.0 - 1e-6));
+    for key in ["start_time_s", "v0_lower_bound_s", "intervals_s", "payload_kg", "knots_xyz_m", "knots_joint_deg", "runs", "lambda_method", "planning_ms", "samples"] {
+        assert!(!v[key].is_null(), "JSON lacks {key}");
+    }
+    let sum: f64 = v["intervals_s"].as_array().unwrap().iter().map(|h| h.as_f64().unwrap()).sum();
+    assert!((sum - motion).abs() < 1e-9);
+    // JSON samples are the CSV columns by name.
+    let k_col = v["samples"]["k"].as_array().unwrap();
+    assert_eq!(k_col.len(), rows.len());
+    assert_eq!(v["samples"]["t_s"].as_array().unwrap().len(), rows.len());
+    assert_eq!(v["runs"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn one_shot_lambda_and_knot_resampling_options_work() {
+    let out = bin().args(["plan"]).arg(preset("example1_pick_and_place.toml")).args(["--one-shot-lambda", "--knots", "4"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("4 knots") && text.contains("one-shot"), "{text}");
+}
+
+#[test]
+fn study_knots_gives_rows_3_5_7_9_and_csv() {
+    let csv = tmp("knots.csv");
+    let out = bin().args(["study", "knots"]).arg(preset("example1_pick_and_place.toml")).arg("--csv").arg(&csv).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let firsts: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(firsts, ["3", "5", "7", "9"]);
+    for l in text.lines().skip(1) {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        // run 1 final ≤ run 1 start, run 2 starts where run 1 ended, run 2 final ≤ its start
+        assert!(v[2] <= v[1] + 1e-9 && (v[3] - v[2]).abs() < 1e-9 && v[4] <= v[3] + 1e-9, "{l}");
+    }
+}
+
+#[test]
+fn study_payload_is_slower_with_more_payload() {
+    let out = bin().args(["study", "payload"]).arg(preset("example1_pick_and_place.toml")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let finals: Vec<f64> = text.lines().skip(1).filter(|l| l.contains('|')).map(|l| l.split('|').nth(4).unwrap().trim().parse().unwrap()).collect();
+    assert_eq!(finals.len(), 3, "{text}");
+    assert!(finals[0] < finals[1] && finals[1] < finals[2], "{finals:?}");
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = bin().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{args:?} should fail");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.trim().lines().count(), 1, "one line expected: {err}");
+    assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
+}
+
+#[test]
+fn bad_input_gives_one_clear_line_and_exit_code_1() {
+    fails_with(&["plan", "/nonexistent/preset.toml"], "No such file");
+    let unknown = tmp("unknown.toml");
+    std::fs::write(&unknown, "payload = 3\nknots_xyz_m = [[4, 0, 0], [5, 0, 0]]\n").unwrap();
+    fails_with(&["plan", unknown.to_str().unwrap()], "1:1: unknown field `payload`");
+    let far = tmp("far.toml");
+    std::fs::write(&far, "knots_xyz_m = [[4, 0, -1], [25, 0, 0]]\n").unwrap();
+    fails_with(&["plan", far.to_str().unwrap()], "knot 1");
+    let p = preset("example1_pick_and_place.toml");
+    let p = p.to_str().unwrap();
+    fails_with(&["plan", p, "--payload", "-5"], "negative");
+    fails_with(&["plan", p, "--payload", "30000"], "payload too heavy");
+    fails_with(&["plan", p, "--payload", "nan"], "not a finite number");
+    fails_with(&["plan", p, "--knots", "1"], "at least 2 knots");
+}
