@@ -1,6 +1,33 @@
-//! The interactive Bevy app (being built: see issue 3).
+//! The interactive Bevy app (issue 3): the log loader in 3D, knots dragged by mouse, planning in
+//! the background, animated playback with live pump-flow and scaling-factor gauges.
+//!
+//! Data flows one way, in the order of [`AppSystems`]: gestures become messages
+//! ([`knots::PathEdit`], [`planning::PlanCommand`], [`playback::PlaybackCommand`]) → the taught
+//! path ([`knots::TaughtPath`]) → the plan ([`planning::ActivePlan`]) → playback
+//! ([`playback::MachinePose`]) → gauges ([`gauges::Gauges`]) → what is drawn.
+//!
+//! Everything up to the gauges is [`LogicPlugin`] and runs under `MinimalPlugins` without a
+//! window, so `tests/` drive the same code the mouse does. The window adds `scene`, `camera`,
+//! `picking` and `ui`, which only draw and turn gestures into those messages.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use hydroplan_core::{Knots, Machine, Preset};
+
+mod camera;
+mod frame_time;
+pub mod gauges;
+mod input;
+pub mod knots;
+mod picking;
+pub mod planning;
+pub mod playback;
+mod scene;
+mod screenshot;
+mod ui;
+pub mod units;
 
 /// How the window is opened.
 #[derive(Debug, Clone, Default)]
@@ -13,7 +40,176 @@ pub struct GuiOptions {
     pub at: Option<f64>,
 }
 
-/// Opens the app window.
-pub fn run_gui(_opts: GuiOptions) -> anyhow::Result<()> {
-    anyhow::bail!("the interactive app is not built yet")
+/// The order of one frame: input → edits → planning → playback → gauges → drawing.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum AppSystems {
+    /// Gestures (mouse, keyboard) turned into messages.
+    Input,
+    /// Path edits applied, autosave, path preview.
+    Edit,
+    /// Planning tasks started, polled, cancelled; what-if evaluation.
+    Plan,
+    /// Playback clock and the machine pose.
+    Playback,
+    /// Gauge values at the playback time.
+    Gauges,
+    /// Scene transforms and gizmos from the values above.
+    Draw,
+}
+
+/// The machine, loaded once and shared with planning tasks.
+#[derive(Resource, Clone, Deref)]
+pub struct MachineRes(pub Arc<Machine>);
+
+/// Messages for the user: file errors, planner panics, refused edits (newest last).
+#[derive(Resource, Default, Debug)]
+pub struct Notices {
+    /// The most recent notices, at most [`Notices::KEEP`].
+    pub items: Vec<String>,
+}
+
+impl Notices {
+    /// How many notices are kept.
+    pub const KEEP: usize = 6;
+
+    /// Records a notice and logs it.
+    pub fn push(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        info!("{text}");
+        self.items.push(text);
+        if self.items.len() > Self::KEEP {
+            self.items.remove(0);
+        }
+    }
+}
+
+/// One colour per joint, used by every plot and gauge: swing, boom, stick.
+pub const JOINT_COLORS: [[u8; 3]; 3] = [[70, 150, 255], [255, 150, 40], [80, 200, 90]];
+
+/// The logic of the app, windowless: machine, taught path, planning, playback, gauges.
+#[derive(Debug, Clone, Default)]
+pub struct LogicPlugin {
+    /// Preset to open; `None` restores the last taught path (or the bundled example).
+    pub preset: Option<PathBuf>,
+    /// Where the taught path is autosaved; `None` = [`default_state_dir`].
+    pub state_dir: Option<PathBuf>,
+    /// Start planning the opened path at once.
+    pub plan_at_start: bool,
+}
+
+impl Plugin for LogicPlugin {
+    fn build(&self, app: &mut App) {
+        app.configure_sets(
+            Update,
+            (AppSystems::Input, AppSystems::Edit, AppSystems::Plan, AppSystems::Playback, AppSystems::Gauges, AppSystems::Draw).chain(),
+        );
+        let mut notices = Notices::default();
+        let machine = match Machine::bundled() {
+            Ok(m) => m,
+            Err(e) => panic!("the bundled machine files do not load: {e}"),
+        };
+        let state_dir = self.state_dir.clone().unwrap_or_else(default_state_dir);
+        let autosave = state_dir.join("last_path.toml");
+        let (preset, source) = initial_preset(self.preset.as_deref(), &autosave, &mut notices);
+        notices.push(format!("opened {source}"));
+        app.insert_resource(MachineRes(Arc::new(machine)))
+            .insert_resource(notices)
+            .insert_resource(knots::Autosave { path: autosave });
+        knots::insert_path(app, preset);
+        app.add_plugins((knots::plugin, planning::plugin, playback::plugin, gauges::plugin));
+        if self.plan_at_start {
+            app.world_mut().write_message(planning::PlanCommand::Start);
+        }
+    }
+}
+
+/// Per-user folder for the autosaved path: `$HYDROPLAN_STATE_DIR`, else
+/// `$XDG_STATE_HOME/hydroplan`, else `$HOME/.local/state/hydroplan`.
+pub fn default_state_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("HYDROPLAN_STATE_DIR") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_STATE_HOME").filter(|d| !d.is_empty()) {
+        return PathBuf::from(d).join("hydroplan");
+    }
+    let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
+    home.join(".local/state/hydroplan")
+}
+
+/// The folder of bundled presets (`presets/` of the workspace).
+pub fn presets_dir() -> PathBuf {
+    let here = PathBuf::from("presets");
+    if here.is_dir() { here } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("presets") }
+}
+
+/// The path to open: the named preset, else the autosaved one, else the bundled example, else
+/// a built-in copy of it; with a phrase saying where it came from.
+fn initial_preset(preset: Option<&Path>, autosave: &Path, notices: &mut Notices) -> (Preset, String) {
+    if let Some(p) = preset {
+        match Preset::load(p) {
+            Ok(pr) => return (pr, p.display().to_string()),
+            Err(e) => notices.push(format!("could not open the preset: {e}")),
+        }
+    }
+    if preset.is_none() && autosave.exists() {
+        match Preset::load(autosave) {
+            Ok(pr) => return (pr, format!("the last taught path ({})", autosave.display())),
+            Err(e) => notices.push(format!("could not restore the last path: {e}")),
+        }
+    }
+    let example = presets_dir().join("example1_pick_and_place.toml");
+    if let Ok(pr) = Preset::load(&example) {
+        return (pr, example.display().to_string());
+    }
+    (builtin_example(), "the built-in example path".into())
+}
+
+/// Example 1 of the thesis (Table 4.2 through eq. A.2), for when no preset file is found.
+fn builtin_example() -> Preset {
+    Preset {
+        name: Some("Example 1: pick and place, 8 knots".into()),
+        description: None,
+        payload_kg: 0.0,
+        knots: Knots::Cartesian(vec![
+            [3.708064, -0.12, -3.432427],
+            [4.283564, 0.30696, -3.027016],
+            [4.862106, 0.735469, -2.628884],
+            [5.379472, 1.830266, -2.061763],
+            [4.012367, 4.595066, -0.622189],
+            [2.340251, 6.078929, 0.993782],
+            [1.213488, 6.190977, 2.410376],
+            [0.12, 6.084674, 3.273249],
+        ]),
+    }
+}
+
+/// Opens the app window (or, with `screenshot`, renders one frame to a PNG and exits).
+pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
+    use bevy::window::{PresentMode, WindowResolution};
+    let screenshot = opts.screenshot.is_some();
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "Hydroplan: minimum-time planning for a hydraulic log loader".into(),
+                    resolution: WindowResolution::new(1280, 800),
+                    present_mode: if screenshot { PresentMode::AutoNoVsync } else { PresentMode::AutoVsync },
+                    ..default()
+                }),
+                ..default()
+            })
+            .set(bevy::log::LogPlugin { filter: "wgpu=error,naga=warn,bevy_render=warn,hydroplan=info".into(), ..default() }),
+    );
+    app.add_plugins(LogicPlugin { preset: opts.preset.clone(), state_dir: None, plan_at_start: true });
+    app.add_plugins((scene::plugin, camera::plugin, input::plugin, picking::plugin, ui::plugin, frame_time::plugin, screenshot::plugin_seek));
+    if let Some(path) = opts.screenshot.clone() {
+        app.add_plugins(screenshot::ScreenshotPlugin { path, at: opts.at.unwrap_or(0.0) });
+    } else if let Some(at) = opts.at {
+        app.insert_resource(screenshot::SeekAfterPlan(at));
+    }
+    match app.run() {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => anyhow::bail!("the app stopped with an error (code {code}); see the log above"),
+    }
 }

@@ -1,0 +1,122 @@
+//! The orbit / pan / zoom camera. Mouse: left-drag on empty ground or right-drag orbits,
+//! middle-drag (or Shift + right-drag) pans, the wheel zooms. Keyboard: arrows orbit, W/A/S/D
+//! pan, +/- zoom, Home resets. Gamepad: right stick orbits, left stick pans, triggers zoom.
+//! Nothing moves while egui has the pointer or a knot is dragged.
+
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll, MouseScrollUnit};
+use bevy::picking::mesh_picking::MeshPickingCamera;
+use bevy::prelude::*;
+use bevy_egui::input::EguiWantsInput;
+
+use super::AppSystems;
+use super::picking::KnotDrag;
+
+/// Where the camera looks from: yaw and pitch about a focus point, at a distance (Bevy world).
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub(super) struct OrbitCamera {
+    pub focus: Vec3,
+    pub yaw: f32,
+    pub pitch: f32,
+    pub distance: f32,
+}
+
+impl Default for OrbitCamera {
+    /// A three-quarter view of the machine and the example path (in front of it, to its left).
+    fn default() -> Self {
+        Self { focus: Vec3::new(2.5, -0.5, -2.0), yaw: 0.45, pitch: 0.42, distance: 17.0 }
+    }
+}
+
+impl OrbitCamera {
+    fn transform(&self) -> Transform {
+        let rot = Quat::from_euler(EulerRot::YXZ, self.yaw, -self.pitch, 0.0);
+        let eye = self.focus + rot * Vec3::new(0.0, 0.0, self.distance);
+        Transform::from_translation(eye).looking_at(self.focus, Vec3::Y)
+    }
+}
+
+pub(super) fn plugin(app: &mut App) {
+    app.add_systems(Startup, spawn_camera).add_systems(Update, orbit.in_set(AppSystems::Input));
+}
+
+fn spawn_camera(mut commands: Commands) {
+    let orbit = OrbitCamera::default();
+    commands.spawn((Camera3d::default(), orbit.transform(), orbit, MeshPickingCamera));
+}
+
+#[allow(clippy::too_many_arguments, reason = "one system reads every input device")]
+fn orbit(
+    mut cams: Query<(&mut OrbitCamera, &mut Transform)>,
+    buttons: Res<ButtonInput<MouseButton>>,
+    keys: Res<ButtonInput<KeyCode>>,
+    motion: Res<AccumulatedMouseMotion>,
+    scroll: Res<AccumulatedMouseScroll>,
+    time: Res<Time>,
+    egui: Option<Res<EguiWantsInput>>,
+    drag: Res<KnotDrag>,
+    gamepads: Query<&Gamepad>,
+) {
+    let Ok((mut cam, mut tf)) = cams.single_mut() else { return };
+    let pointer_free = !egui.as_ref().is_some_and(|e| e.wants_any_pointer_input()) && drag.knot.is_none();
+    let keys_free = !egui.as_ref().is_some_and(|e| e.wants_any_keyboard_input());
+    let before = *cam;
+    let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    if pointer_free {
+        let d = motion.delta;
+        let orbiting = buttons.pressed(MouseButton::Left) || (buttons.pressed(MouseButton::Right) && !shift);
+        let panning = buttons.pressed(MouseButton::Middle) || (buttons.pressed(MouseButton::Right) && shift);
+        if orbiting {
+            cam.yaw -= d.x * 0.006;
+            cam.pitch += d.y * 0.006;
+        } else if panning {
+            let rot = tf.rotation;
+            let scale = cam.distance * 0.0015;
+            cam.focus += rot * Vec3::new(-d.x * scale, d.y * scale, 0.0);
+        }
+        let lines = match scroll.unit {
+            MouseScrollUnit::Line => scroll.delta.y,
+            MouseScrollUnit::Pixel => scroll.delta.y / 40.0,
+        };
+        if lines != 0.0 {
+            cam.distance *= 0.9f32.powf(lines);
+        }
+    }
+    if keys_free {
+        let dt = time.delta_secs();
+        let k = |c: KeyCode| if keys.pressed(c) { 1.0 } else { 0.0 };
+        cam.yaw += (k(KeyCode::ArrowLeft) - k(KeyCode::ArrowRight)) * 1.2 * dt;
+        cam.pitch += (k(KeyCode::ArrowUp) - k(KeyCode::ArrowDown)) * 0.8 * dt;
+        let zoom = k(KeyCode::Minus) - k(KeyCode::Equal) - k(KeyCode::NumpadAdd) + k(KeyCode::NumpadSubtract);
+        cam.distance *= 1.0 + zoom * 1.2 * dt;
+        let right = tf.rotation * Vec3::X;
+        let fwd = tf.rotation * Vec3::NEG_Z;
+        let forward = Vec3::new(fwd.x, 0.0, fwd.z).normalize_or_zero();
+        let pan = (k(KeyCode::KeyD) - k(KeyCode::KeyA)) * right + (k(KeyCode::KeyW) - k(KeyCode::KeyS)) * forward;
+        let dist = cam.distance;
+        cam.focus += pan * dist * 0.5 * dt;
+        if keys.just_pressed(KeyCode::Home) {
+            *cam = OrbitCamera::default();
+        }
+    }
+    // Gamepad: right stick orbits, left stick pans, triggers zoom.
+    let dt = time.delta_secs();
+    for pad in &gamepads {
+        let (l, r) = (pad.left_stick(), pad.right_stick());
+        let dead = |v: Vec2| if v.length() < 0.15 { Vec2::ZERO } else { v };
+        let (l, r) = (dead(l), dead(r));
+        cam.yaw -= r.x * 1.5 * dt;
+        cam.pitch -= r.y * 1.0 * dt;
+        let right = tf.rotation * Vec3::X;
+        let fwd = tf.rotation * Vec3::NEG_Z;
+        let pan = l.x * right + l.y * Vec3::new(fwd.x, 0.0, fwd.z).normalize_or_zero();
+        let dist = cam.distance;
+        cam.focus += pan * dist * 0.5 * dt;
+        let zoom = pad.get(GamepadButton::RightTrigger2).unwrap_or(0.0) - pad.get(GamepadButton::LeftTrigger2).unwrap_or(0.0);
+        cam.distance *= 1.0 - zoom * 1.2 * dt;
+    }
+    cam.pitch = cam.pitch.clamp(-0.2, 1.5);
+    cam.distance = cam.distance.clamp(3.0, 80.0);
+    if *cam != before || tf.is_added() {
+        *tf = cam.transform();
+    }
+}

@@ -1,0 +1,62 @@
+//! Frame-time measurement (`HYDROPLAN_FRAME_STATS=N`): N frames idle, then N frames while the
+//! planner runs (restarted as often as needed), then the medians are logged and the app exits.
+
+use std::time::Instant;
+
+use bevy::prelude::*;
+
+use super::planning::{PlanCommand, Planner};
+
+#[derive(Resource)]
+struct Stats {
+    frames: usize,
+    last: Option<Instant>,
+    warmup: usize,
+    idle: Vec<f64>,
+    planning: Vec<f64>,
+}
+
+pub(super) fn plugin(app: &mut App) {
+    let Some(frames) = std::env::var("HYDROPLAN_FRAME_STATS").ok().and_then(|v| v.parse::<usize>().ok()).filter(|n| *n > 0) else {
+        return;
+    };
+    app.insert_resource(Stats { frames, last: None, warmup: 60, idle: Vec::new(), planning: Vec::new() }).add_systems(Last, measure);
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+}
+
+fn measure(mut stats: ResMut<Stats>, planner: Res<Planner>, mut plan: MessageWriter<PlanCommand>, mut exit: MessageWriter<AppExit>) {
+    let now = Instant::now();
+    let dt = stats.last.map(|l| (now - l).as_secs_f64() * 1e3);
+    stats.last = Some(now);
+    let Some(dt) = dt else { return };
+    // Let the first plan (started at launch) and the pipeline compilation finish first.
+    if stats.warmup > 0 {
+        if !planner.is_running() {
+            stats.warmup -= 1;
+        }
+        return;
+    }
+    let n = stats.frames;
+    if stats.idle.len() < n {
+        stats.idle.push(dt);
+        if stats.idle.len() == n {
+            plan.write(PlanCommand::Start);
+        }
+        return;
+    }
+    if planner.is_running() {
+        stats.planning.push(dt);
+    } else if stats.planning.len() < n {
+        plan.write(PlanCommand::Start);
+    }
+    if stats.planning.len() >= n {
+        let (mut idle, mut planning) = (stats.idle.clone(), stats.planning.clone());
+        let (mi, mp) = (median(&mut idle), median(&mut planning));
+        info!("frame time (ms): median idle {mi:.1} over {} frames, median while planning {mp:.1} over {} frames", idle.len(), planning.len());
+        exit.write(AppExit::Success);
+    }
+}

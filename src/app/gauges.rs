@@ -1,0 +1,78 @@
+//! Gauge values at the playback time, straight from the plan's samples (or the what-if's):
+//! per pump the available flow against its line's demand (line 1 boom on pump 1, line 2 swing +
+//! stick on pump 2, Sec. 3.2.1), P1, P2 and the operating point on the P1 + P2 limit curve, the
+//! scaling factors k1, k2, k (eqs. 3.8–3.11) and λ (Sec. 3.2.2), and the spool displacements.
+
+use bevy::prelude::*;
+use hydroplan_core::Sample;
+
+use super::AppSystems;
+use super::planning::{ActivePlan, WhatIf};
+use super::playback::Playback;
+
+/// The gauges' values at the playback time; `None` without a plan.
+#[derive(Resource, Debug, Default, Clone, PartialEq)]
+pub struct Gauges {
+    /// The current reading.
+    pub reading: Option<GaugeReading>,
+}
+
+/// Everything the gauges show at one instant (SI units; the panel converts).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaugeReading {
+    /// Playback time (s).
+    pub t: f64,
+    /// Payload the values are for (kg).
+    pub payload_kg: f64,
+    /// Whether these are what-if values (the plan's timing with another payload).
+    pub what_if: bool,
+    /// The sample at or just before t (the core's `sample_at`).
+    pub sample: Sample,
+    /// Flow demanded of pump 1 by line 1 (boom) and of pump 2 by line 2 (swing + stick) (m³/s).
+    pub line_demand: [f64; 2],
+    /// P1 + P2, the abscissa of the pump limit curve (Pa).
+    pub p_sum: f64,
+    /// λ = 1 / min k(t) over the whole motion: 1 for a feasible plan, above 1 where a what-if
+    /// payload makes the timing too fast for the pumps.
+    pub lambda: f64,
+}
+
+/// The sample at or just before time t (the core's `Plan::sample_at` rule, for any samples).
+pub fn sample_at(samples: &[Sample], t: f64) -> Option<&Sample> {
+    let i = samples.partition_point(|s| s.t <= t).saturating_sub(1);
+    samples.get(i.min(samples.len().saturating_sub(1)))
+}
+
+impl GaugeReading {
+    /// The reading for a sample.
+    pub fn of(t: f64, payload_kg: f64, what_if: bool, sample: &Sample, lambda: f64) -> Self {
+        let q = &sample.q_desired;
+        Self {
+            t,
+            payload_kg,
+            what_if,
+            sample: *sample,
+            line_demand: [q[1], q[0] + q[2]],
+            p_sum: sample.hydraulics.p1 + sample.hydraulics.p2,
+            lambda,
+        }
+    }
+}
+
+pub(super) fn plugin(app: &mut App) {
+    app.init_resource::<Gauges>().add_systems(Update, update_gauges.in_set(AppSystems::Gauges));
+}
+
+fn update_gauges(active: Res<ActivePlan>, what_if: Res<WhatIf>, playback: Res<Playback>, mut gauges: ResMut<Gauges>) {
+    let reading = match (&active.plan, &what_if.current) {
+        (Some(_), Some(w)) => sample_at(&w.samples, playback.t).map(|s| GaugeReading::of(playback.t, w.payload_kg, true, s, w.lambda)),
+        (Some(plan), None) => {
+            let min_k = plan.samples().iter().map(|s| s.hydraulics.k).fold(f64::INFINITY, f64::min);
+            Some(GaugeReading::of(playback.t, plan.payload_kg, false, plan.sample_at(playback.t), 1.0 / min_k.clamp(1e-9, 1.0)))
+        }
+        _ => None,
+    };
+    if gauges.reading != reading {
+        gauges.reading = reading;
+    }
+}

@@ -1,0 +1,83 @@
+//! Knot dragging with Bevy picking: a left-drag on a knot sphere moves it in the horizontal
+//! plane through it, with Shift (or Ctrl) vertically; a click selects it. Each pointer position
+//! becomes a [`PathEdit::Move`], the same message the tests send; the knots plugin refuses the
+//! unreachable ones, so the sphere stays at the last valid point.
+
+use bevy::picking::mesh_picking::{MeshPickingPlugin, MeshPickingSettings};
+use bevy::picking::pointer::PointerButton;
+use bevy::prelude::*;
+
+use super::knots::{PathEdit, TaughtPath};
+use super::scene::{KnotMarker, base_from_bevy, bevy_from_base};
+
+/// The knot being dragged, and the height (m, base z) of its horizontal drag plane.
+#[derive(Resource, Debug, Default)]
+pub(super) struct KnotDrag {
+    pub knot: Option<usize>,
+}
+
+pub(super) fn plugin(app: &mut App) {
+    app.add_plugins(MeshPickingPlugin)
+        .insert_resource(MeshPickingSettings { require_markers: true, ..default() })
+        .init_resource::<KnotDrag>()
+        .add_observer(drag_start)
+        .add_observer(drag)
+        .add_observer(drag_end)
+        .add_observer(click);
+}
+
+fn drag_start(ev: On<Pointer<DragStart>>, knots: Query<&KnotMarker>, mut state: ResMut<KnotDrag>, mut edits: MessageWriter<PathEdit>) {
+    if ev.button != PointerButton::Primary {
+        return;
+    }
+    if let Ok(k) = knots.get(ev.entity) {
+        state.knot = Some(k.0);
+        edits.write(PathEdit::Select(Some(k.0)));
+    }
+}
+
+fn drag(
+    ev: On<Pointer<Drag>>,
+    state: Res<KnotDrag>,
+    path: Res<TaughtPath>,
+    keys: Res<ButtonInput<KeyCode>>,
+    cams: Query<(&Camera, &GlobalTransform), With<super::camera::OrbitCamera>>,
+    mut edits: MessageWriter<PathEdit>,
+) {
+    let Some(k) = state.knot else { return };
+    let Some(current) = path.knots.get(k).copied() else { return };
+    let Ok((camera, cam_tf)) = cams.single() else { return };
+    let Ok(ray) = camera.viewport_to_world(cam_tf, ev.pointer_location.position) else { return };
+    let vertical = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight, KeyCode::ControlLeft, KeyCode::ControlRight]);
+    let at = bevy_from_base(current);
+    let to = if vertical {
+        // The vertical plane through the knot that faces the camera.
+        let f = cam_tf.forward();
+        let normal = Vec3::new(f.x, 0.0, f.z).normalize_or(Vec3::Z);
+        let Some(d) = ray.intersect_plane(at, InfinitePlane3d::new(normal)) else { return };
+        let hit = base_from_bevy(ray.get_point(d));
+        [current[0], current[1], hit[2]]
+    } else {
+        let Some(d) = ray.intersect_plane(at, InfinitePlane3d::new(Vec3::Y)) else { return };
+        let hit = base_from_bevy(ray.get_point(d));
+        [hit[0], hit[1], current[2]]
+    };
+    // Sub-millimetre moves are noise from the plane intersection.
+    if (0..3).any(|i| (to[i] - current[i]).abs() > 1e-4) {
+        edits.write(PathEdit::Move { knot: k, to, drag: true });
+    }
+}
+
+fn drag_end(ev: On<Pointer<DragEnd>>, mut state: ResMut<KnotDrag>, mut edits: MessageWriter<PathEdit>) {
+    if ev.button == PointerButton::Primary && state.knot.take().is_some() {
+        edits.write(PathEdit::EndDrag);
+    }
+}
+
+fn click(ev: On<Pointer<Click>>, knots: Query<&KnotMarker>, mut edits: MessageWriter<PathEdit>) {
+    if ev.button == PointerButton::Primary
+        && let Ok(k) = knots.get(ev.entity)
+    {
+        edits.write(PathEdit::Select(Some(k.0)));
+    }
+}

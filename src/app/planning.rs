@@ -1,0 +1,305 @@
+//! Planning in the background: the core's `plan` on `AsyncComputeTaskPool`, progress over a
+//! crossbeam channel drained every frame, cancellation by an `Arc<AtomicBool>` the simplex
+//! checks between evaluations, panics caught; the finished plan and the what-if evaluation
+//! (same timing, another payload, no re-plan; Figs. 4.23–4.29).
+
+use std::panic::AssertUnwindSafe;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use bevy::prelude::*;
+use bevy::tasks::futures::check_ready;
+use bevy::tasks::{AsyncComputeTaskPool, Task};
+use crossbeam_channel::Receiver;
+use hydroplan_core::{Error, Knots, Machine, Plan, PlanOptions, PlanRequest, Progress, ProgressEvent, Sample, Trajectory, evaluate};
+
+use super::knots::TaughtPath;
+use super::{AppSystems, MachineRes, Notices};
+
+/// What the planning panel (or a test) asks for.
+#[derive(Message, Debug, Clone, PartialEq)]
+pub enum PlanCommand {
+    /// Plan the taught path as it is now (a run in progress is cancelled first).
+    Start,
+    /// Cancel the run in progress.
+    Cancel,
+    /// Optimizer options for the next run.
+    SetOptions(PlanOptions),
+    /// Evaluate the current plan's timing with another payload (kg), or stop doing so.
+    WhatIf(Option<f64>),
+}
+
+/// Where planning stands.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum PlanStatus {
+    /// Nothing planned yet.
+    #[default]
+    Idle,
+    /// A run is in progress for this path revision.
+    Running {
+        /// Path revision being planned.
+        revision: u64,
+    },
+    /// The last run finished.
+    Finished {
+        /// Planner wall-clock time (ms).
+        planning_ms: f64,
+    },
+    /// The last run failed; the core's sentence (or the panic message).
+    Failed(String),
+    /// The last run was cancelled, and why.
+    Cancelled(String),
+}
+
+/// The planner's settings, state and live progress.
+#[derive(Resource, Debug, Default)]
+pub struct Planner {
+    /// Options of the next run.
+    pub options: PlanOptions,
+    /// Where planning stands.
+    pub status: PlanStatus,
+    /// Progress events of the run in progress (or the last one), in order.
+    pub progress: Vec<ProgressEvent>,
+}
+
+impl Planner {
+    /// Whether a run is in progress.
+    pub fn is_running(&self) -> bool {
+        matches!(self.status, PlanStatus::Running { .. })
+    }
+
+    /// Fraction of the evaluation budget used by the run in progress (0..1).
+    pub fn fraction(&self) -> f32 {
+        self.progress.last().map_or(0.0, |e| (e.evaluations as f32 / e.max_evaluations.max(1) as f32).min(1.0))
+    }
+}
+
+/// The plan being shown, with the curves the trainer's overlays need.
+#[derive(Resource, Debug, Default)]
+pub struct ActivePlan {
+    /// The plan.
+    pub plan: Option<Arc<Plan>>,
+    /// Path revision it was made for (older than the path's: the path was edited since).
+    pub revision: u64,
+    /// The same timing with no payload (Fig. 4.23's comparison), when the plan carries one.
+    pub unloaded: Vec<Sample>,
+    /// The planner's starting point before scaling, V0' (eq. 3.48), for Fig. 4.22.
+    pub unscaled: Option<Trajectory>,
+}
+
+impl ActivePlan {
+    /// Whether the path changed after this plan was made.
+    pub fn is_stale(&self, path: &TaughtPath) -> bool {
+        self.plan.is_some() && self.revision != path.revision
+    }
+}
+
+/// The what-if: the active plan's timing carrying another payload (no re-plan).
+#[derive(Resource, Debug, Default)]
+pub struct WhatIf {
+    /// The evaluation, when one is asked for.
+    pub current: Option<WhatIfResult>,
+}
+
+/// The active plan's samples re-evaluated with another payload.
+#[derive(Debug, Clone)]
+pub struct WhatIfResult {
+    /// Payload evaluated (kg).
+    pub payload_kg: f64,
+    /// Samples at the plan's times.
+    pub samples: Vec<Sample>,
+    /// c = min k(t): below 1, the pumps fall short somewhere (Fig. 4.26).
+    pub min_k: f64,
+    /// λ = 1 / c, the time scaling that would make this timing feasible (Sec. 3.2.2, Fig. 4.29).
+    pub lambda: f64,
+}
+
+/// The planning function; tests replace it (e.g. with one that panics).
+#[derive(Resource, Clone)]
+pub struct PlannerFn(pub Arc<dyn Fn(&Machine, &PlanRequest, &Progress) -> Result<Plan, Error> + Send + Sync>);
+
+impl Default for PlannerFn {
+    fn default() -> Self {
+        Self(Arc::new(hydroplan_core::plan))
+    }
+}
+
+/// How a planning task ended.
+#[derive(Debug)]
+pub enum TaskOutcome {
+    /// The core answered.
+    Done(Result<Plan, Error>),
+    /// The planner panicked; the panic message.
+    Panicked(String),
+}
+
+/// A planning run in progress.
+#[derive(Component)]
+pub struct PlanningTask {
+    task: Task<TaskOutcome>,
+    /// Set to stop the run.
+    pub cancel: Arc<AtomicBool>,
+    progress: Receiver<ProgressEvent>,
+    /// Path revision being planned.
+    pub revision: u64,
+    started: Instant,
+}
+
+pub(super) fn plugin(app: &mut App) {
+    app.add_message::<PlanCommand>()
+        .init_resource::<Planner>()
+        .init_resource::<ActivePlan>()
+        .init_resource::<WhatIf>()
+        .init_resource::<PlannerFn>()
+        .add_systems(Update, (handle_commands, cancel_stale, poll_tasks, update_what_if).chain().in_set(AppSystems::Plan));
+}
+
+#[allow(clippy::too_many_arguments, reason = "one system owns the planning commands")]
+fn handle_commands(
+    mut commands: Commands,
+    mut cmds: MessageReader<PlanCommand>,
+    mut planner: ResMut<Planner>,
+    mut what_if: ResMut<WhatIf>,
+    active: Res<ActivePlan>,
+    path: Res<TaughtPath>,
+    machine: Res<MachineRes>,
+    planner_fn: Res<PlannerFn>,
+    tasks: Query<&PlanningTask>,
+) {
+    for cmd in cmds.read() {
+        match cmd {
+            PlanCommand::Start => {
+                for t in &tasks {
+                    t.cancel.store(true, Ordering::Relaxed);
+                }
+                spawn_plan(&mut commands, &mut planner, &path, &machine, &planner_fn);
+            }
+            PlanCommand::Cancel => {
+                if planner.is_running() {
+                    for t in &tasks {
+                        t.cancel.store(true, Ordering::Relaxed);
+                    }
+                    planner.status = PlanStatus::Cancelled("cancelled".into());
+                }
+            }
+            PlanCommand::SetOptions(o) => planner.options = *o,
+            PlanCommand::WhatIf(kg) => {
+                what_if.current = match (kg, &active.plan) {
+                    (Some(kg), Some(plan)) if kg.is_finite() && *kg >= 0.0 => Some(what_if_of(&machine, plan, *kg)),
+                    _ => None,
+                };
+            }
+        }
+    }
+}
+
+fn spawn_plan(commands: &mut Commands, planner: &mut Planner, path: &TaughtPath, machine: &MachineRes, planner_fn: &PlannerFn) {
+    let req = PlanRequest { knots: Knots::Cartesian(path.knots.clone()), payload_kg: path.payload_kg, options: planner.options };
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let cancel = Arc::new(AtomicBool::new(false));
+    let (machine, f, flag) = (machine.0.clone(), planner_fn.0.clone(), cancel.clone());
+    let task = AsyncComputeTaskPool::get().spawn(async move {
+        let on_event = move |e: &ProgressEvent| {
+            // The receiver is gone only when the app stopped caring about this run.
+            let _ = tx.send(*e);
+        };
+        let progress = Progress { cancel: &flag, on_event: &on_event };
+        match std::panic::catch_unwind(AssertUnwindSafe(|| f(&machine, &req, &progress))) {
+            Ok(r) => TaskOutcome::Done(r),
+            Err(payload) => TaskOutcome::Panicked(panic_message(payload.as_ref())),
+        }
+    });
+    planner.status = PlanStatus::Running { revision: path.revision };
+    planner.progress.clear();
+    commands.spawn(PlanningTask { task, cancel, progress: rx, revision: path.revision, started: Instant::now() });
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+/// Editing the path or payload while planning cancels the stale run.
+fn cancel_stale(path: Res<TaughtPath>, tasks: Query<&PlanningTask>, mut planner: ResMut<Planner>) {
+    for t in &tasks {
+        if t.revision != path.revision && !t.cancel.load(Ordering::Relaxed) {
+            t.cancel.store(true, Ordering::Relaxed);
+            if planner.status == (PlanStatus::Running { revision: t.revision }) {
+                planner.status = PlanStatus::Cancelled("the path or payload was edited while planning; press Plan again".into());
+            }
+        }
+    }
+}
+
+fn poll_tasks(
+    mut commands: Commands,
+    mut tasks: Query<(Entity, &mut PlanningTask)>,
+    mut planner: ResMut<Planner>,
+    mut active: ResMut<ActivePlan>,
+    mut what_if: ResMut<WhatIf>,
+    mut notices: ResMut<Notices>,
+    machine: Res<MachineRes>,
+) {
+    for (entity, mut t) in &mut tasks {
+        let current = planner.status == PlanStatus::Running { revision: t.revision } && !t.cancel.load(Ordering::Relaxed);
+        let events: Vec<ProgressEvent> = t.progress.try_iter().collect();
+        if current {
+            planner.progress.extend(events);
+        }
+        let Some(outcome) = check_ready(&mut t.task) else {
+            continue;
+        };
+        commands.entity(entity).despawn();
+        if !current {
+            continue;
+        }
+        match outcome {
+            TaskOutcome::Done(Ok(plan)) => {
+                let plan = Arc::new(plan);
+                info!("planned {:.3} s in {:.0} ms ({} evaluations)", plan.duration(), t.started.elapsed().as_secs_f64() * 1e3, plan.evaluations());
+                planner.status = PlanStatus::Finished { planning_ms: plan.planning_ms };
+                what_if.current = what_if.current.as_ref().map(|w| what_if_of(&machine, &plan, w.payload_kg));
+                *active = active_plan_of(&machine, plan, t.revision);
+            }
+            TaskOutcome::Done(Err(Error::Cancelled)) => planner.status = PlanStatus::Cancelled("cancelled".into()),
+            TaskOutcome::Done(Err(e)) => planner.status = PlanStatus::Failed(e.to_string()),
+            TaskOutcome::Panicked(msg) => {
+                let text = format!("the planner crashed ({msg}); the path is kept, please report this");
+                notices.push(text.clone());
+                planner.status = PlanStatus::Failed(text);
+            }
+        }
+    }
+}
+
+/// Samples per segment of a plan's reported grid.
+pub fn per_segment(plan: &Plan) -> usize {
+    let segs = plan.intervals().len().max(1);
+    (plan.samples().len().saturating_sub(1) / segs).max(1)
+}
+
+fn active_plan_of(machine: &Machine, plan: Arc<Plan>, revision: u64) -> ActivePlan {
+    let unloaded = if plan.payload_kg > 0.0 { evaluate(machine, &plan.trajectory, 0.0, per_segment(&plan)) } else { Vec::new() };
+    let unscaled = Some(Trajectory::new(&plan.knots_joint, &plan.v0_lower_bound));
+    ActivePlan { plan: Some(plan), revision, unloaded, unscaled }
+}
+
+/// The plan's timing evaluated with `payload_kg` (the core's `evaluate`).
+pub fn what_if_of(machine: &Machine, plan: &Plan, payload_kg: f64) -> WhatIfResult {
+    let samples = evaluate(machine, &plan.trajectory, payload_kg, per_segment(plan));
+    let min_k = samples.iter().map(|s| s.hydraulics.k).fold(f64::INFINITY, f64::min);
+    WhatIfResult { payload_kg, samples, min_k, lambda: if min_k > 0.0 { 1.0 / min_k.min(1.0) } else { f64::INFINITY } }
+}
+
+/// Keeps the what-if in step with the plan (dropped when the plan is gone).
+fn update_what_if(active: Res<ActivePlan>, mut what_if: ResMut<WhatIf>) {
+    if active.plan.is_none() && what_if.current.is_some() {
+        what_if.current = None;
+    }
+}

@@ -1,0 +1,313 @@
+//! The app's logic under `MinimalPlugins`, no window: the same messages the mouse and the panels
+//! send, and the values the scene and the gauges show, checked against the core.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use approx::assert_relative_eq;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use hydroplan::app::LogicPlugin;
+use hydroplan::app::gauges::Gauges;
+use hydroplan::app::knots::{EditOutcome, PathEdit, PathPreview, TaughtPath};
+use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner, PlannerFn, PlanningTask, WhatIf, per_segment};
+use hydroplan::app::playback::{MachinePose, Playback, PlaybackCommand};
+use hydroplan_core::{Knots, Machine, PlanOptions, Preset, evaluate};
+
+const FRAME: Duration = Duration::from_millis(50);
+
+fn preset_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml")
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hydroplan-app-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn app(preset: Option<PathBuf>, state_dir: &Path) -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins).add_plugins(LogicPlugin { preset, state_dir: Some(state_dir.to_path_buf()), plan_at_start: false });
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(FRAME));
+    app.update();
+    app
+}
+
+/// Updates until `done` holds, sleeping a little so the planner thread gets the CPU.
+fn update_until(app: &mut App, what: &str, limit: Duration, done: impl Fn(&mut App) -> bool) {
+    let start = Instant::now();
+    while !done(app) {
+        assert!(start.elapsed() < limit, "timed out after {limit:?} waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+        app.update();
+    }
+}
+
+fn tasks(app: &mut App) -> usize {
+    app.world_mut().query::<&PlanningTask>().iter(app.world()).count()
+}
+
+fn send<M: Message>(app: &mut App, m: M) {
+    app.world_mut().write_message(m);
+    app.update();
+}
+
+/// Options that keep the simplex busy for a long time, for the cancellation tests.
+fn slow_options() -> PlanOptions {
+    PlanOptions { eps1: 1e-14, eps2: 1e-14, runs: 8, max_evaluations: 1_000_000, ..PlanOptions::default() }
+}
+
+#[test]
+fn a_loaded_preset_gives_its_knots_solved_by_the_core() {
+    let dir = fresh_dir("load");
+    let mut app = app(Some(preset_path()), &dir);
+    let machine = Machine::bundled().unwrap();
+    let Knots::Cartesian(expected) = Preset::load(&preset_path()).unwrap().knots else { panic!("example 1 is Cartesian") };
+    let path = app.world().resource::<TaughtPath>();
+    assert_eq!(path.knots, expected);
+    for (i, p) in expected.iter().enumerate() {
+        assert_eq!(path.joints[i].as_ref().unwrap(), &machine.solve_knot(p, i).unwrap());
+    }
+    // The preview runs from the first knot to the last.
+    let preview = app.world().resource::<PathPreview>();
+    assert!(preview.problem.is_none(), "{:?}", preview.problem);
+    assert!(preview.points.len() > expected.len());
+    assert_relative_eq!(preview.points[0][0], expected[0][0], epsilon = 1e-9);
+    let last = preview.points[preview.points.len() - 1];
+    assert_relative_eq!(last[2], expected[expected.len() - 1][2], epsilon = 1e-9);
+    // Opening is not an edit: nothing is autosaved yet.
+    assert!(!dir.join("last_path.toml").exists());
+    // The pose shown before planning is the first knot's.
+    app.update();
+    assert_eq!(app.world().resource::<MachinePose>().joints, machine.solve_knot(&expected[0], 0).unwrap());
+}
+
+#[test]
+fn dragging_a_knot_moves_it_saves_it_and_undoes_in_one_step() {
+    let dir = fresh_dir("drag");
+    let mut app = app(Some(preset_path()), &dir);
+    let machine = Machine::bundled().unwrap();
+    let original = app.world().resource::<TaughtPath>().knots[3];
+    let mut to = original;
+    for _ in 0..4 {
+        to[0] += 0.1;
+        to[1] -= 0.05;
+        send(&mut app, PathEdit::Move { knot: 3, to, drag: true });
+    }
+    send(&mut app, PathEdit::EndDrag);
+    let path = app.world().resource::<TaughtPath>();
+    assert_eq!(path.knots[3], to);
+    assert_eq!(path.joints[3].as_ref().unwrap(), &machine.solve_knot(&to, 3).unwrap());
+    assert_eq!(path.selected, Some(3));
+    // The machine is shown at the dragged knot.
+    assert_eq!(app.world().resource::<MachinePose>().joints, machine.solve_knot(&to, 3).unwrap());
+    // Saved on the edit, in the preset format.
+    let saved = Preset::load(&dir.join("last_path.toml")).unwrap();
+    let Knots::Cartesian(k) = saved.knots else { panic!("saved as Cartesian") };
+    assert_eq!(k[3], to);
+    // The whole drag is one undo step.
+    send(&mut app, PathEdit::Undo);
+    assert_eq!(app.world().resource::<TaughtPath>().knots[3], original);
+    let Knots::Cartesian(k) = Preset::load(&dir.join("last_path.toml")).unwrap().knots else { panic!() };
+    assert_eq!(k[3], original, "undo is saved too");
+    send(&mut app, PathEdit::Redo);
+    assert_eq!(app.world().resource::<TaughtPath>().knots[3], to);
+}
+
+#[test]
+fn unreachable_and_out_of_limit_moves_are_refused_and_the_knot_stays() {
+    let dir = fresh_dir("refuse");
+    let mut app = app(Some(preset_path()), &dir);
+    let machine = Machine::bundled().unwrap();
+    let before = app.world().resource::<TaughtPath>().knots.clone();
+    let revision = app.world().resource::<TaughtPath>().revision;
+    // Beyond the arm's reach, then within reach but with the boom above its 45° limit.
+    for bad in [[20.0, 0.0, 0.0], [1.0, 0.0, 6.0]] {
+        let expected = machine.solve_knot(&bad, 2).unwrap_err().to_string();
+        send(&mut app, PathEdit::Move { knot: 2, to: bad, drag: true });
+        let path = app.world().resource::<TaughtPath>();
+        assert_eq!(path.knots, before, "the knot stays at its last valid point");
+        assert_eq!(path.revision, revision);
+        let refusal = app.world().resource::<EditOutcome>().refusal.clone().expect("a refusal is recorded");
+        assert_eq!(refusal.knot, Some(2));
+        assert_eq!(refusal.attempted, Some(bad));
+        assert_eq!(refusal.reason, expected);
+    }
+    let reason = app.world().resource::<EditOutcome>().refusal.clone().unwrap().reason;
+    assert!(reason.contains("boom") && reason.contains("limits"), "{reason}");
+    // A valid move afterwards is accepted and clears the refusal.
+    let mut ok = before[2];
+    ok[2] += 0.2;
+    send(&mut app, PathEdit::Move { knot: 2, to: ok, drag: true });
+    assert_eq!(app.world().resource::<TaughtPath>().knots[2], ok);
+    assert!(app.world().resource::<EditOutcome>().refusal.is_none());
+    assert!(!dir.join("last_path.toml.tmp").exists(), "the atomic save leaves no temporary file");
+}
+
+#[test]
+fn the_last_taught_path_is_restored_at_the_next_start() {
+    let dir = fresh_dir("restore");
+    let moved = {
+        let mut first = app(Some(preset_path()), &dir);
+        send(&mut first, PathEdit::Append);
+        send(&mut first, PathEdit::SetPayload(750.0));
+        let p = first.world().resource::<TaughtPath>();
+        (p.knots.clone(), p.payload_kg)
+    };
+    let second = app(None, &dir);
+    let p = second.world().resource::<TaughtPath>();
+    assert_eq!(p.knots.len(), 9);
+    assert_eq!((p.knots.clone(), p.payload_kg), moved);
+}
+
+#[test]
+fn plan_in_the_background_then_playback_and_gauges_equal_the_plan() {
+    let dir = fresh_dir("plan");
+    let mut app = app(Some(preset_path()), &dir);
+    send(&mut app, PlanCommand::Start);
+    assert!(app.world().resource::<Planner>().is_running());
+    assert_eq!(tasks(&mut app), 1);
+    update_until(&mut app, "the plan", Duration::from_secs(300), |a| !a.world().resource::<Planner>().is_running());
+    let status = app.world().resource::<Planner>().status.clone();
+    assert!(matches!(status, PlanStatus::Finished { .. }), "{status:?}");
+    assert_eq!(tasks(&mut app), 0);
+    // Progress came over the channel, evaluations rising.
+    let progress = app.world().resource::<Planner>().progress.clone();
+    assert!(!progress.is_empty());
+    assert!(progress.windows(2).all(|w| w[1].evaluations >= w[0].evaluations));
+    let plan = app.world().resource::<ActivePlan>().plan.clone().expect("a plan");
+    assert!(progress.last().is_some_and(|e| e.evaluations <= plan.evaluations()));
+
+    // Scrubbing: the pose is the plan's exact spline; the gauges are the plan's samples.
+    send(&mut app, PlaybackCommand::Pause);
+    let d = plan.duration();
+    for t in [0.0, 0.13 * d, 0.5 * d, 0.77 * d, d] {
+        send(&mut app, PlaybackCommand::Seek(t));
+        assert_eq!(app.world().resource::<Playback>().t, t);
+        let pose = app.world().resource::<MachinePose>().joints;
+        let want = plan.at(t).pos;
+        for j in 0..3 {
+            assert_relative_eq!(pose[j], want[j], epsilon = 1e-12);
+        }
+        let g = app.world().resource::<Gauges>().reading.clone().expect("gauges with a plan");
+        let s = plan.sample_at(t);
+        assert_eq!(g.sample, *s);
+        assert!(!g.what_if);
+        assert_relative_eq!(g.sample.hydraulics.k, s.hydraulics.k);
+        assert_eq!(g.line_demand, [s.q_desired[1], s.q_desired[0] + s.q_desired[2]]);
+        assert_relative_eq!(g.p_sum, s.hydraulics.p1 + s.hydraulics.p2);
+        assert_relative_eq!(g.lambda, 1.0, epsilon = 1e-6);
+    }
+
+    // Playing: the clock advances by frame time × speed, the pose follows.
+    send(&mut app, PlaybackCommand::Seek(0.0));
+    send(&mut app, PlaybackCommand::SetSpeed(2.0));
+    send(&mut app, PlaybackCommand::Play);
+    let t0 = app.world().resource::<Playback>().t;
+    for _ in 0..10 {
+        app.update();
+    }
+    let pb = app.world().resource::<Playback>().clone();
+    assert_relative_eq!(pb.t - t0, 10.0 * FRAME.as_secs_f64() * 2.0, epsilon = 1e-9);
+    let pose = app.world().resource::<MachinePose>().joints;
+    let want = plan.at(pb.t).pos;
+    for j in 0..3 {
+        assert_relative_eq!(pose[j], want[j], epsilon = 1e-12);
+    }
+    send(&mut app, PlaybackCommand::SetSpeed(100.0));
+    assert_eq!(app.world().resource::<Playback>().speed, 4.0, "speed is clamped to 4x");
+
+    // What-if: the same timing with 5000 kg is too fast for the pumps somewhere.
+    send(&mut app, PlaybackCommand::Pause);
+    send(&mut app, PlanCommand::WhatIf(Some(5000.0)));
+    let machine = Machine::bundled().unwrap();
+    let expected = evaluate(&machine, &plan.trajectory, 5000.0, per_segment(&plan));
+    {
+        let w = app.world().resource::<WhatIf>().current.clone().expect("a what-if");
+        assert_eq!(w.samples, expected);
+        assert_eq!(w.samples.len(), plan.samples().len());
+        assert!(w.min_k < 1.0, "5000 kg makes the 0 kg timing infeasible (Fig. 4.26), min k = {}", w.min_k);
+        assert_relative_eq!(w.lambda, 1.0 / w.min_k);
+    }
+    let t = 0.4 * d;
+    send(&mut app, PlaybackCommand::Seek(t));
+    let g = app.world().resource::<Gauges>().reading.clone().unwrap();
+    assert!(g.what_if);
+    assert_eq!(g.payload_kg, 5000.0);
+    let i = expected.partition_point(|s| s.t <= t) - 1;
+    assert_eq!(g.sample, expected[i]);
+    // The plan itself is untouched: no re-plan happened.
+    assert!(Arc::ptr_eq(&plan, app.world().resource::<ActivePlan>().plan.as_ref().unwrap()));
+    assert!(!app.world().resource::<Planner>().is_running());
+    send(&mut app, PlanCommand::WhatIf(None));
+    assert_eq!(app.world().resource::<Gauges>().reading.clone().unwrap().sample, *plan.sample_at(t));
+}
+
+#[test]
+fn cancel_stops_a_run_mid_way() {
+    let dir = fresh_dir("cancel");
+    let mut app = app(Some(preset_path()), &dir);
+    send(&mut app, PlanCommand::SetOptions(slow_options()));
+    send(&mut app, PlanCommand::Start);
+    update_until(&mut app, "the first progress event", Duration::from_secs(120), |a| !a.world().resource::<Planner>().progress.is_empty());
+    send(&mut app, PlanCommand::Cancel);
+    let cancelled_at = Instant::now();
+    update_until(&mut app, "the task to stop", Duration::from_secs(30), |a| tasks(a) == 0);
+    assert!(cancelled_at.elapsed() < Duration::from_secs(30));
+    assert!(matches!(app.world().resource::<Planner>().status, PlanStatus::Cancelled(_)));
+    assert!(app.world().resource::<ActivePlan>().plan.is_none());
+}
+
+#[test]
+fn editing_the_path_or_payload_while_planning_cancels_the_stale_run() {
+    let dir = fresh_dir("stale");
+    let mut app = app(Some(preset_path()), &dir);
+    send(&mut app, PlanCommand::SetOptions(slow_options()));
+    let edits = [PathEdit::Move { knot: 1, to: { let mut p = app.world().resource::<TaughtPath>().knots[1]; p[2] += 0.1; p }, drag: false }, PathEdit::SetPayload(300.0)];
+    for edit in edits {
+        send(&mut app, PlanCommand::Start);
+        update_until(&mut app, "progress", Duration::from_secs(120), |a| !a.world().resource::<Planner>().progress.is_empty());
+        send(&mut app, edit.clone());
+        update_until(&mut app, "the stale task to stop", Duration::from_secs(30), |a| tasks(a) == 0);
+        let status = app.world().resource::<Planner>().status.clone();
+        let PlanStatus::Cancelled(why) = status else { panic!("{edit:?} should cancel, got {status:?}") };
+        assert!(why.contains("edited"), "{why}");
+        assert!(app.world().resource::<ActivePlan>().plan.is_none());
+    }
+}
+
+#[test]
+fn a_planner_panic_is_reported_and_the_app_keeps_running() {
+    let dir = fresh_dir("panic");
+    let mut app = app(Some(preset_path()), &dir);
+    app.insert_resource(PlannerFn(Arc::new(|_, _, _| panic!("simulated planner bug"))));
+    let knots = app.world().resource::<TaughtPath>().knots.clone();
+    send(&mut app, PlanCommand::Start);
+    update_until(&mut app, "the panicking task", Duration::from_secs(30), |a| tasks(a) == 0);
+    let PlanStatus::Failed(msg) = app.world().resource::<Planner>().status.clone() else { panic!("a panic is a failure") };
+    assert!(msg.contains("simulated planner bug"), "{msg}");
+    assert_eq!(app.world().resource::<TaughtPath>().knots, knots, "the path is kept");
+    // Still alive: edits work and the real planner can run again.
+    send(&mut app, PathEdit::Append);
+    assert_eq!(app.world().resource::<TaughtPath>().knots.len(), knots.len() + 1);
+    app.insert_resource(PlannerFn::default());
+    send(&mut app, PlanCommand::Start);
+    assert!(app.world().resource::<Planner>().is_running());
+    send(&mut app, PlanCommand::Cancel);
+}
+
+#[test]
+fn a_core_error_is_shown_and_the_path_kept() {
+    let dir = fresh_dir("error");
+    let mut app = app(Some(preset_path()), &dir);
+    send(&mut app, PathEdit::SetPayload(60_000.0));
+    let knots = app.world().resource::<TaughtPath>().knots.clone();
+    send(&mut app, PlanCommand::Start);
+    update_until(&mut app, "the failing plan", Duration::from_secs(120), |a| tasks(a) == 0);
+    let PlanStatus::Failed(msg) = app.world().resource::<Planner>().status.clone() else { panic!("60 t cannot be held") };
+    assert!(msg.contains("payload too heavy"), "{msg}");
+    assert_eq!(app.world().resource::<TaughtPath>().knots, knots);
+    assert!(app.world().resource::<ActivePlan>().plan.is_none());
+}
