@@ -408,6 +408,135 @@ impl Hydraulics {
     }
 }
 
+/// Forward steady state of the circuit (ours, for teleoperation): the flows, pressures and joint
+/// velocities that given spool displacements deliver, the inverse of [`Hydraulics::operating_point`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ForwardState {
+    /// Joint velocities θ̇ the valves deliver (rad/s).
+    pub joint_velocity: [f64; 3],
+    /// Actuator inflows (m³/s), swing, boom, stick.
+    pub q_in: [f64; 3],
+    /// Flow of each pump (m³/s), on the pump curve.
+    pub q_pump: f64,
+    /// P1, P2 (Pa).
+    pub p1: f64,
+    /// Pump 2 pressure (Pa).
+    pub p2: f64,
+    /// Pressure between the swing and stick valves (Pa).
+    pub p_stick_supply: f64,
+    /// Valve states, swing, boom, stick (spool as commanded, magnitude).
+    pub valves: [ValveState; 3],
+}
+
+impl Valve {
+    /// Actuator inflow through this valve at spool x when the supply pressure is `p_s`: the
+    /// inverse of the supply-pressure law of [`Valve::solve`] (eqs. 3.20–3.22), in closed form.
+    /// `unit` is the actuator's demand at unit speed in the commanded direction.
+    fn inflow(&self, unit: &Demand, x: f64, p_s: f64, k: f64, p_tank: f64) -> f64 {
+        let (ai, ao) = (self.inlet.eval(x), self.outlet.eval(x));
+        if ai <= 0.0 || ao <= 0.0 || unit.q_in <= 0.0 {
+            return 0.0;
+        }
+        let r = unit.q_out / unit.q_in; // outflow per inflow
+        let p0 = unit.p_load + unit.area_ratio * p_tank;
+        // Branch without cavitation: P_s = p0 + ratio (r q / k a_o)² + (q / k a_i)².
+        let c = 1.0 / (k * ai).powi(2) + unit.area_ratio * (r / (k * ao)).powi(2);
+        let q = ((p_s - p0).max(0.0) / c).sqrt();
+        if p0 + unit.area_ratio * (r * q / (k * ao)).powi(2) >= p_tank {
+            q
+        } else {
+            // Inlet clamped at tank pressure: P_s = P_tank + (q / k a_i)².
+            k * ai * (p_s - p_tank).max(0.0).sqrt()
+        }
+    }
+
+    /// Flow the valve takes at supply pressure `p_s`: actuator inflow plus open-centre flow to `p_down`.
+    fn uptake(&self, unit: &Demand, x: f64, p_s: f64, p_down: f64, k: f64, p_tank: f64) -> (f64, f64) {
+        let q_in = self.inflow(unit, x, p_s, k, p_tank);
+        let q_e = k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt();
+        (q_in, q_e)
+    }
+}
+
+impl Hydraulics {
+    /// Forward solve: spool displacements `spools` (signed, −1 … 1, positive moves the joint
+    /// towards larger θ) with the actuators' loads `unit` (their demands at unit joint speed in
+    /// the commanded directions, see [`Hydraulics::unit_demands`]) → flows, pressures, velocities,
+    /// with the pump curve, the swing's priority over the stick and both lines coupled.
+    pub fn forward(&self, spools: [f64; 3], unit: &CircuitDemand) -> ForwardState {
+        let x = spools.map(|s| s.abs().min(1.0));
+        let (k, pt) = (self.k, self.p_tank);
+        let relief = self.main_relief;
+        // Line 1 at pump flow q: P1 from q = q_in + q_e (monotone in P1).
+        let line1 = |q: f64| -> f64 {
+            let total = |p: f64| {
+                let (a, b) = self.valves[1].uptake(&unit[1], x[1], p, pt, k, pt);
+                a + b - q
+            };
+            brent(pt, 4.0 * relief, total, 1e-3, 0.0).unwrap_or(4.0 * relief)
+        };
+        // Stick valve consumption at its supply pressure P.
+        let stick_take = |p: f64| {
+            let (a, b) = self.valves[2].uptake(&unit[2], x[2], p, pt, k, pt);
+            a + b
+        };
+        // P between the valves for swing supply P2: centre flow of the swing valve = stick uptake.
+        let p_between = |p2: f64| -> f64 {
+            let a_e = self.valves[0].bypass.eval(x[0]);
+            brent(pt, p2.max(pt), |p| k * a_e * (p2 - p).max(0.0).sqrt() - stick_take(p), 1e-3, 0.0).unwrap_or(pt)
+        };
+        // Line 2 at pump flow q: P2 from q = swing inflow + stick-valve uptake.
+        let line2 = |q: f64| -> (f64, f64) {
+            let total = |p2: f64| {
+                let p = p_between(p2);
+                self.valves[0].inflow(&unit[0], x[0], p2, k, pt) + stick_take(p) - q
+            };
+            let p2 = brent(pt, 4.0 * relief, total, 1e-3, 0.0).unwrap_or(4.0 * relief);
+            (p2, p_between(p2))
+        };
+        let q_max = self.pump.max_flow();
+        let q = brent(1e-12, q_max, |q| {
+            let (p1, (p2, _)) = (line1(q), line2(q));
+            q - self.pump.flow(p1 + p2)
+        }, 1e-13, 0.0)
+        .unwrap_or(q_max);
+        let (p1, (p2, p)) = (line1(q), line2(q));
+        let q_in = [
+            self.valves[0].inflow(&unit[0], x[0], p2, k, pt),
+            self.valves[1].inflow(&unit[1], x[1], p1, k, pt),
+            self.valves[2].inflow(&unit[2], x[2], p, k, pt),
+        ];
+        let supply = [p2, p1, p];
+        let down = [p, pt, pt];
+        let valves: [ValveState; 3] = std::array::from_fn(|i| {
+            let speed = if unit[i].q_in > 0.0 { q_in[i] / unit[i].q_in } else { 0.0 };
+            let p_out = pt + (unit[i].q_out * speed / (k * self.valves[i].outlet.eval(x[i]).max(1e-30))).powi(2);
+            ValveState {
+                spool: x[i],
+                p_supply: supply[i],
+                p_in: if q_in[i] > 0.0 { (unit[i].p_load + unit[i].area_ratio * p_out).max(pt) } else { unit[i].p_hold },
+                p_out: if q_in[i] > 0.0 { p_out } else { pt },
+                q_bypass: k * self.valves[i].bypass.eval(x[i]) * (supply[i] - down[i]).max(0.0).sqrt(),
+            }
+        });
+        let joint_velocity = std::array::from_fn(|i| {
+            if unit[i].q_in > 0.0 { spools[i].signum() * q_in[i] / unit[i].q_in } else { 0.0 }
+        });
+        ForwardState { joint_velocity, q_in, q_pump: q, p1, p2, p_stick_supply: p, valves }
+    }
+
+    /// Each actuator's demand at unit joint speed in the direction its spool commands, against
+    /// joint torques `torque` at joint angles `q` (J from eq. 2.8): the loads [`Hydraulics::forward`] needs.
+    pub fn unit_demands(&self, spools: [f64; 3], q: &[f64; 3], torque: &[f64; 3]) -> CircuitDemand {
+        let dir = spools.map(|s| if s < 0.0 { -1.0 } else { 1.0 });
+        [
+            self.swing.demand(dir[0], torque[0], self.p_tank),
+            self.boom.demand(q[1], dir[1], torque[1], self.p_tank),
+            self.stick.demand(q[2], dir[2], torque[2], self.p_tank),
+        ]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -439,6 +568,50 @@ mod tests {
         // Orifice law (3.26) across the swing valve's inlet.
         let ai = h.valves[0].inlet.eval(sw.spool);
         assert_relative_eq!(d[0].q_in, h.k * ai * (op.p2 - sw.p_in).sqrt(), max_relative = 1e-9);
+    }
+
+    #[test]
+    fn forward_solve_inverts_the_planner_solve() {
+        // Round trip: desired velocities → inverse solve (spools) → forward solve → velocities.
+        let m = crate::machine::Machine::bundled().unwrap();
+        let h = &m.hydraulics;
+        let q = [0.3, 0.1, -1.4];
+        let torque = [3e4, 1e5, -3e4];
+        for qd in [[0.1, 0.06, -0.04], [-0.15, -0.05, 0.06], [0.0, 0.08, 0.0]] {
+            let d = [h.swing.demand(qd[0], torque[0], h.p_tank), h.boom.demand(q[1], qd[1], torque[1], h.p_tank), h.stick.demand(q[2], qd[2], torque[2], h.p_tank)];
+            let op = h.operating_point(&d);
+            assert_eq!(op.k, 1.0, "test demand must be feasible");
+            let spools: [f64; 3] = std::array::from_fn(|i| op.valves[i].spool * if qd[i] < 0.0 { -1.0 } else { 1.0 });
+            let fw = h.forward(spools, &h.unit_demands(spools, &q, &torque));
+            for i in 0..3 {
+                assert_relative_eq!(fw.joint_velocity[i], qd[i], epsilon = 1e-6, max_relative = 1e-5);
+            }
+            assert_relative_eq!(fw.q_pump, op.q_pump, max_relative = 1e-5);
+            assert_relative_eq!(fw.p1, op.p1, max_relative = 1e-5);
+            assert_relative_eq!(fw.p2, op.p2, max_relative = 1e-5);
+        }
+    }
+
+    #[test]
+    fn forward_swing_priority_starves_the_stick_and_payload_slows_everything() {
+        let m = crate::machine::Machine::bundled().unwrap();
+        let h = &m.hydraulics;
+        let q = [0.0, 0.2, -1.3];
+        let torque = [0.0, 1.2e5, -2e4];
+        let stick_speed = |swing: f64| {
+            let s = [swing, 0.0, 1.0];
+            h.forward(s, &h.unit_demands(s, &q, &torque)).joint_velocity[2]
+        };
+        // Full stick alone moves fastest; adding swing demand slows it (Fig. 3.17); full swing stops it.
+        let (alone, half, full) = (stick_speed(0.0), stick_speed(0.5), stick_speed(1.0));
+        assert!(alone > half && half > full, "{alone} {half} {full}");
+        assert!(full.abs() < 1e-9);
+        // A heavier load (larger boom torque) lowers the boom's speed at the same spool.
+        let boom = |t: f64| {
+            let s = [0.0, 0.8, 0.0];
+            h.forward(s, &h.unit_demands(s, &q, &[0.0, t, 0.0])).joint_velocity[1]
+        };
+        assert!(boom(1e5) > boom(3e5));
     }
 
     #[test]
