@@ -92,7 +92,7 @@ impl Default for PlanOptions {
             runs: 2,
             max_evaluations: 4000,
             lambda: LambdaMethod::Exact,
-            samples_per_segment: 12,
+            samples_per_segment: 8,
             output_samples: 500,
         }
     }
