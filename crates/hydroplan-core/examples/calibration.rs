@@ -10,22 +10,10 @@ use hydroplan_core::{Machine, Trajectory};
 
 fn main() -> Result<(), hydroplan_core::Error> {
     let m = match std::env::args().nth(1) { Some(dir) => Machine::load_dir(dir)?, None => Machine::bundled()? };
-    let knots: Vec<[f64; 3]> = [
-        [0.0, -25.0, -111.5],
-        [5.7, -17.0, -106.0],
-        [10.0, -10.0, -96.3],
-        [20.0, -3.0, -81.0],
-        [50.0, 11.5, -78.5],
-        [70.0, 23.5, -60.2],
-        [80.0, 34.5, -51.6],
-        [90.0, 40.0, -42.0],
-    ]
-    .iter()
-    .map(|q: &[f64; 3]| q.map(f64::to_radians))
-    .collect();
+    let knots = hydroplan_core::reference::table_4_2();
     let v = v_max(&m);
     println!("v_max (3.49): swing {:.1}, boom {:.1}, stick {:.1} deg/s", v[0].to_degrees(), v[1].to_degrees(), v[2].to_degrees());
-    let thesis = [0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43];
+    let thesis = hydroplan_core::reference::V0_LOWER_BOUND_S;
     let v0 = v0_lower_bound(&m, &knots);
     for (i, (a, b)) in v0.iter().zip(thesis).enumerate() {
         println!("V0'[{i}] = {a:.3} s (thesis {b}, {:+.1} %)", 100.0 * (a / b - 1.0));

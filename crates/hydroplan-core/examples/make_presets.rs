@@ -10,19 +10,9 @@
 
 use std::path::Path;
 
+use hydroplan_core::reference::TABLE_4_2_DEG;
 use hydroplan_core::{Knots, Machine, Preset, path};
 
-/// Table 4.2: joint displacements of Example 1's knots (deg).
-pub const TABLE_4_2: [[f64; 3]; 8] = [
-    [0.0, -25.0, -111.5],
-    [5.7, -17.0, -106.0],
-    [10.0, -10.0, -96.3],
-    [20.0, -3.0, -81.0],
-    [50.0, 11.5, -78.5],
-    [70.0, 23.5, -60.2],
-    [80.0, 34.5, -51.6],
-    [90.0, 40.0, -42.0],
-];
 
 fn fk_deg(m: &Machine, q: [f64; 3]) -> [f64; 3] {
     m.forward(&q.map(f64::to_radians)).map(|v| (v * 1e6).round() / 1e6)
@@ -31,7 +21,7 @@ fn fk_deg(m: &Machine, q: [f64; 3]) -> [f64; 3] {
 fn main() -> Result<(), hydroplan_core::Error> {
     let m = Machine::bundled()?;
     let out = Path::new("presets");
-    let ex1: Vec<[f64; 3]> = TABLE_4_2.iter().map(|q| fk_deg(&m, *q)).collect();
+    let ex1: Vec<[f64; 3]> = TABLE_4_2_DEG.iter().map(|q| fk_deg(&m, *q)).collect();
     let save = |file: &str, name: &str, description: String, knots: Vec<[f64; 3]>| {
         Preset { name: Some(name.into()), description: Some(description), payload_kg: 0.0, knots: Knots::Cartesian(knots) }.save(&out.join(file))
     };

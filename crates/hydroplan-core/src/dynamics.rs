@@ -138,9 +138,9 @@ impl Chain {
                 urdf_rs::JointType::Fixed => {
                     in_moving *= origin;
                     let b = body_of(&link.inertial).transformed(&in_moving);
-                    match moving {
-                        Some(i) => chain.bodies[i] = chain.bodies[i].combined(&b),
-                        None => {} // mass fixed to the ground carries no joint load
+                    // Mass fixed to the ground (no moving parent) carries no joint load.
+                    if let Some(i) = moving {
+                        chain.bodies[i] = chain.bodies[i].combined(&b);
                     }
                     chain.fixed.push(FixedLink { name: child.clone(), parent: moving, parent_from_link: in_moving });
                 }

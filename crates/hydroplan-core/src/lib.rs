@@ -31,6 +31,7 @@ pub mod machine;
 pub mod path;
 pub mod planner;
 pub mod preset;
+pub mod reference;
 pub mod scaling;
 pub mod simplex;
 pub mod spline;

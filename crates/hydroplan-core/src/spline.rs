@@ -233,17 +233,7 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn table_4_2() -> Vec<Joints> {
-        let d: [[f64; 3]; 8] = [
-            [0.0, -25.0, -111.5],
-            [5.7, -17.0, -106.0],
-            [10.0, -10.0, -96.3],
-            [20.0, -3.0, -81.0],
-            [50.0, 11.5, -78.5],
-            [70.0, 23.5, -60.2],
-            [80.0, 34.5, -51.6],
-            [90.0, 40.0, -42.0],
-        ];
-        d.iter().map(|r| [r[0].to_radians(), r[1].to_radians(), r[2].to_radians()]).collect()
+        crate::reference::table_4_2()
     }
 
     fn check_continuity(knots: &[Joints], h: &[f64]) {

@@ -11,7 +11,7 @@ fn v0_lower_bound_is_within_15_percent_of_the_thesis_elementwise() {
     let m = common::machine();
     let q: Vec<[f64; 3]> = common::TABLE_4_2.iter().map(|r| r.map(f64::to_radians)).collect();
     let v0 = v0_lower_bound(&m, &q);
-    let thesis = [0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43];
+    let thesis = hydroplan_core::reference::V0_LOWER_BOUND_S;
     for (i, (a, b)) in v0.iter().zip(thesis).enumerate() {
         assert!((a / b - 1.0).abs() <= 0.15, "V0'[{i}] = {a:.3} s, thesis {b} s");
     }
@@ -23,7 +23,7 @@ fn first_feasible_vertex_is_within_15_percent_of_13_71_s() {
     let p = common::preset("example1_pick_and_place.toml");
     let req = PlanRequest { knots: p.knots, payload_kg: 0.0, options: PlanOptions { runs: 1, max_evaluations: 20, ..PlanOptions::default() } };
     let plan = plan(&m, &req, &Progress::none()).unwrap();
-    assert!((plan.start_time_s / 13.71 - 1.0).abs() <= 0.15, "first feasible vertex {:.2} s", plan.start_time_s);
+    assert!((plan.start_time_s / hydroplan_core::reference::FIRST_FEASIBLE_VERTEX_S - 1.0).abs() <= 0.15, "first feasible vertex {:.2} s", plan.start_time_s);
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! Shared helpers for the core's integration tests.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::path::PathBuf;
 
@@ -21,13 +21,4 @@ pub fn machine() -> Machine {
 }
 
 /// Table 4.2 of the thesis (deg).
-pub const TABLE_4_2: [[f64; 3]; 8] = [
-    [0.0, -25.0, -111.5],
-    [5.7, -17.0, -106.0],
-    [10.0, -10.0, -96.3],
-    [20.0, -3.0, -81.0],
-    [50.0, 11.5, -78.5],
-    [70.0, 23.5, -60.2],
-    [80.0, 34.5, -51.6],
-    [90.0, 40.0, -42.0],
-];
+pub use hydroplan_core::reference::TABLE_4_2_DEG as TABLE_4_2;
