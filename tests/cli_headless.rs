@@ -34,7 +34,7 @@ fn plan_prints_a_summary_and_writes_csv_and_json_that_agree() {
     let csv_text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = csv_text.lines();
     let header = lines.next().unwrap();
-    assert!(header.starts_with(COLUMNS), "{header}");
+    assert_eq!(header, COLUMNS);
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert!(rows.len() >= 500);
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();

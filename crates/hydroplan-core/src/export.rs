@@ -1,4 +1,6 @@
-//! Exports of a plan: CSV (one row per sample) and JSON (summary + columns by name).
+//! Exports of a plan: CSV (one row per sample, the project's 28 columns exactly) and JSON
+//! (summary + the same columns by name). Friction is neglected (as in the thesis), so there are
+//! no friction columns.
 
 use std::io::Write;
 
@@ -7,7 +9,7 @@ use serde_json::{Map, Value, json};
 use crate::planner::{Plan, Sample};
 
 /// CSV column names, in order (the project's export contract).
-pub const CSV_COLUMNS: [&str; 33] = [
+pub const CSV_COLUMNS: [&str; 28] = [
     "t_s",
     "swing_deg",
     "boom_deg",
@@ -36,18 +38,12 @@ pub const CSV_COLUMNS: [&str; 33] = [
     "k1",
     "k2",
     "k",
-    // Beyond the contract's 28: useful for the gauges, after it so readers by position still work.
-    "q_available_lpm",
-    "q_need_lpm",
-    "p_stick_supply_mpa",
-    "within_relief",
-    "knot",
 ];
 
 const LPM: f64 = 60_000.0;
 
 /// The values of one sample in `CSV_COLUMNS` order (degrees, L/min, MPa as the names say).
-pub fn row(s: &Sample, knot: Option<usize>) -> [f64; 33] {
+pub fn row(s: &Sample) -> [f64; 28] {
     let d = |v: f64| v.to_degrees();
     let h = &s.hydraulics;
     [
@@ -79,24 +75,14 @@ pub fn row(s: &Sample, knot: Option<usize>) -> [f64; 33] {
         h.k1,
         h.k2,
         h.k,
-        h.q_available * LPM,
-        h.q_need * LPM,
-        h.p_stick_supply / 1e6,
-        if h.within_relief { 1.0 } else { 0.0 },
-        knot.map_or(-1.0, |k| k as f64),
     ]
-}
-
-fn knot_index(plan: &Plan, t: f64) -> Option<usize> {
-    plan.knot_times().iter().position(|kt| (kt - t).abs() < 1e-9)
 }
 
 /// Writes the plan's samples as CSV with a header row.
 pub fn write_csv(plan: &Plan, mut w: impl Write) -> std::io::Result<()> {
     writeln!(w, "{}", CSV_COLUMNS.join(","))?;
     for s in plan.samples() {
-        let r = row(s, knot_index(plan, s.t));
-        let cells: Vec<String> = r.iter().enumerate().map(|(i, v)| if i >= 31 { format!("{v}") } else { format!("{v:.9}") }).collect();
+        let cells: Vec<String> = row(s).iter().map(|v| format!("{v:.9}")).collect();
         writeln!(w, "{}", cells.join(","))?;
     }
     Ok(())
@@ -106,7 +92,7 @@ pub fn write_csv(plan: &Plan, mut w: impl Write) -> std::io::Result<()> {
 pub fn to_json(plan: &Plan) -> Value {
     let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(plan.samples().len()); CSV_COLUMNS.len()];
     for s in plan.samples() {
-        for (c, v) in row(s, knot_index(plan, s.t)).iter().enumerate() {
+        for (c, v) in row(s).iter().enumerate() {
             cols[c].push(*v);
         }
     }
