@@ -1,5 +1,6 @@
 //! Planning speed: Example 1, 8 knots, both runs, exact λ (target ≤ 100 ms single-threaded in
-//! release on the 2-core reference machine), plus the pieces one evaluation is made of.
+//! release on the 2-core reference machine), plus the pieces one evaluation is made of, and one
+//! frame of teleoperation and of jogging.
 
 use std::path::Path;
 
@@ -40,6 +41,15 @@ fn bench(c: &mut Criterion) {
     g.bench_function("dynamics_all_samples", |b| b.iter(|| Prepared::new(&chain, &m.hydraulics, &tr, &pts)));
     g.bench_function("exact_lambda", |b| b.iter(|| prepared.exact_lambda(&m.hydraulics)));
     g.bench_function("one_shot_lambda", |b| b.iter(|| prepared.one_shot_lambda(&m.hydraulics)));
+    g.finish();
+
+    // One frame of teleoperation (the app runs one per frame): full swing and stick, half boom.
+    let st = hydroplan_core::teleop::TeleopState { q: [0.0, 0.2, -1.3], qd: [0.0; 3] };
+    let mut g = c.benchmark_group("teleop");
+    g.bench_function("teleop_step_three_levers", |b| {
+        b.iter(|| hydroplan_core::teleop::teleop_step(&m.hydraulics, &m.kinematics, &chain, &st, [1.0, 0.5, 1.0], 1.0 / 60.0))
+    });
+    g.bench_function("jog_one_frame", |b| b.iter(|| hydroplan_core::teleop::jog(&m.kinematics, &st.q, [0.3, 0.1, 0.0], 1.0 / 60.0, [0.7, 0.33, 0.4])));
     g.finish();
 }
 

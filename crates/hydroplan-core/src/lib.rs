@@ -5,7 +5,7 @@
 //! One module per concept of the thesis: [`kinematics`] (App. A), [`spline`] (Sec. 3.1.1,
 //! App. B), [`dynamics`] (eq. 2.1), [`actuator`] (eqs. 2.3–2.25), [`hydraulics`] (Sec. 3.2.1),
 //! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); plus
-//! [`machine`] loading, [`preset`] files, [`path`] re-sampling and [`export`].
+//! [`machine`] loading, [`preset`] files, [`path`] re-sampling, [`export`], and (ours) [`teleop`]: jogging and driving the valves.
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -35,6 +35,7 @@ pub mod reference;
 pub mod scaling;
 pub mod simplex;
 pub mod spline;
+pub mod teleop;
 
 pub use error::{Error, Result};
 pub use kinematics::{JOINT_NAMES, Joints};

@@ -1,0 +1,304 @@
+//! Teaching and teleoperation (ours, not the thesis's): resolved-rate jogging of the end-effector
+//! through the Jacobian of eq. (A.2), and the machine driven by spool commands through the
+//! circuit's forward steady-state solve ([`Hydraulics::forward`], Sec. 3.2.1 run the other way).
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::dynamics::Chain;
+use crate::hydraulics::{ForwardState, Hydraulics, scaling_factors};
+use crate::kinematics::{Joints, Kinematics};
+
+/// Damping ρ of the least-squares jog (m): θ̇ = Jᵀ (J Jᵀ + ρ² I)⁻¹ v. It only matters within
+/// about ρ of a singular pose (the end-effector over the swing axis); elsewhere J is inverted.
+pub const JOG_DAMPING_M: f64 = 0.02;
+
+/// Largest joint step of one jog sub-step (rad), so a long frame never jumps.
+const MAX_SUBSTEP_RAD: f64 = 0.01;
+
+/// One resolved-rate jog: where the arm went and which joints a limit stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JogStep {
+    /// Joint angles after the step (rad), always within the limits.
+    pub q: Joints,
+    /// End-effector position after the step (m), eq. (A.2).
+    pub xyz: [f64; 3],
+    /// Joints held at a limit during the step.
+    pub blocked: [bool; 3],
+}
+
+/// Damped least-squares joint rates for end-effector velocity `v`, using only the joints in
+/// `free`: θ̇ = Jᵀ (J Jᵀ + ρ² I)⁻¹ v with the held joints' columns zeroed.
+fn resolved_rates(kin: &Kinematics, q: &Joints, v: &[f64; 3], free: [bool; 3]) -> Joints {
+    let jac = kin.jacobian(q);
+    let mut j = Matrix3::from_fn(|r, c| jac[r][c]);
+    for (c, f) in free.iter().enumerate() {
+        if !f {
+            j.set_column(c, &Vector3::zeros());
+        }
+    }
+    let a = j * j.transpose() + Matrix3::identity() * JOG_DAMPING_M * JOG_DAMPING_M;
+    let Some(inv) = a.try_inverse() else { return [0.0; 3] };
+    let qd = j.transpose() * inv * Vector3::from(*v);
+    [qd[0], qd[1], qd[2]]
+}
+
+/// Resolved-rate jog of the end-effector at velocity `v` (m/s, base frame) for `dt` s from `q`:
+/// joint rates from the inverse of the Jacobian of eq. (A.2), scaled so no joint exceeds
+/// `max_rate` (rad/s), integrated in small sub-steps; a joint that reaches its limit is held
+/// there and the others carry on as well as they can, so the arm slows and stops at limits and
+/// never leaves the workspace.
+pub fn jog(kin: &Kinematics, q: &Joints, v: [f64; 3], dt: f64, max_rate: [f64; 3]) -> JogStep {
+    let mut q = *q;
+    let mut blocked = [false; 3];
+    let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if dt.is_nan() || dt <= 0.0 || !speed.is_finite() || speed == 0.0 {
+        return JogStep { q, xyz: kin.forward(&q), blocked };
+    }
+    let mut left = dt;
+    while left > 1e-12 {
+        // Joints that sit at a limit and would be driven past it are held.
+        let mut free = [true; 3];
+        let mut qd = resolved_rates(kin, &q, &v, free);
+        for _ in 0..3 {
+            let mut changed = false;
+            for j in 0..3 {
+                if let Some(lim) = kin.limits[j]
+                    && free[j]
+                    && ((q[j] <= lim.min + 1e-12 && qd[j] < 0.0) || (q[j] >= lim.max - 1e-12 && qd[j] > 0.0))
+                {
+                    free[j] = false;
+                    blocked[j] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+            qd = resolved_rates(kin, &q, &v, free);
+        }
+        // No joint faster than its rate limit.
+        let over = (0..3).map(|j| qd[j].abs() / max_rate[j].max(1e-9)).fold(1.0, f64::max);
+        qd = qd.map(|r| r / over);
+        let fastest = qd.iter().map(|r| r.abs()).fold(0.0, f64::max);
+        if fastest < 1e-12 {
+            break;
+        }
+        let mut step = left.min(MAX_SUBSTEP_RAD / fastest);
+        // Stop exactly at the first limit reached in this sub-step.
+        for j in 0..3 {
+            if let Some(lim) = kin.limits[j] {
+                let to = if qd[j] > 0.0 { lim.max } else { lim.min };
+                if qd[j] != 0.0 {
+                    let t = (to - q[j]) / qd[j];
+                    if t >= 0.0 && t < step {
+                        step = t.max(0.0);
+                    }
+                }
+            }
+        }
+        for j in 0..3 {
+            q[j] += qd[j] * step;
+            if let Some(lim) = kin.limits[j] {
+                q[j] = q[j].clamp(lim.min, lim.max);
+            }
+        }
+        left -= step.max(1e-6);
+    }
+    JogStep { q, xyz: kin.forward(&q), blocked }
+}
+
+/// The machine's state in teleoperation: joint angles and the velocities the valves deliver.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TeleopState {
+    /// θ (rad).
+    pub q: Joints,
+    /// θ̇ (rad/s) of the last step.
+    pub qd: Joints,
+}
+
+/// One teleoperation step: the state after it and the circuit's operating point during it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeleopStep {
+    /// State after the step.
+    pub state: TeleopState,
+    /// Spool commands as applied (a lever pushing a joint into its limit counts as neutral).
+    pub spools: [f64; 3],
+    /// Joint torques the actuators hold, eq. (2.1) with θ̈ = 0 (quasi-steady), N m.
+    pub torque: Joints,
+    /// The circuit at these spools and loads: flows, pressures, velocities.
+    pub circuit: ForwardState,
+    /// Joint velocity each lever would give on its own, the others neutral (rad/s): what the
+    /// operator asks of that joint.
+    pub alone: Joints,
+    /// Inflow each lever would take on its own (m³/s): the operator's desired flows.
+    pub q_alone: [f64; 3],
+    /// Joints stopped at a limit during the step.
+    pub blocked: [bool; 3],
+}
+
+impl TeleopStep {
+    /// The thesis's scaling factors k1, k2, k (eqs. 3.8–3.11) of the operator's desired flows
+    /// ([`TeleopStep::q_alone`]) against the pump flow at the present pressures.
+    pub fn k_factors(&self) -> (f64, f64, f64) {
+        let q = &self.q_alone;
+        scaling_factors(self.circuit.q_pump, q[0], q[1], q[2])
+    }
+}
+
+/// Drives the machine for `dt` s with spool commands `spools` (−1 … 1, swing, boom, stick;
+/// positive moves a joint towards larger θ): loads from the chain's inverse dynamics at the
+/// present velocity with θ̈ = 0, velocities from the forward steady-state solve (pump limit,
+/// swing-over-stick priority, payload in `chain`), then θ += θ̇ dt with each joint held at its
+/// limits.
+pub fn teleop_step(hyd: &Hydraulics, kin: &Kinematics, chain: &Chain, state: &TeleopState, spools: [f64; 3], dt: f64) -> TeleopStep {
+    let q = state.q;
+    let mut spools = spools.map(|s| if s.is_finite() { s.clamp(-1.0, 1.0) } else { 0.0 });
+    for j in 0..3 {
+        if let Some(lim) = kin.limits[j]
+            && ((q[j] <= lim.min + 1e-12 && spools[j] < 0.0) || (q[j] >= lim.max - 1e-12 && spools[j] > 0.0))
+        {
+            spools[j] = 0.0;
+        }
+    }
+    let torque = chain.inverse_dynamics(&q, &state.qd, &[0.0; 3], 1.0);
+    let circuit = hyd.forward(spools, &hyd.unit_demands(spools, &q, &torque));
+    let mut alone = [0.0; 3];
+    let mut q_alone = [0.0; 3];
+    for j in 0..3 {
+        if spools[j] != 0.0 {
+            let mut only = [0.0; 3];
+            only[j] = spools[j];
+            let f = hyd.forward(only, &hyd.unit_demands(only, &q, &torque));
+            alone[j] = f.joint_velocity[j];
+            q_alone[j] = f.q_in[j];
+        }
+    }
+    let mut next = q;
+    let mut qd = circuit.joint_velocity;
+    let mut blocked = [false; 3];
+    let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
+    for j in 0..3 {
+        next[j] += qd[j] * dt;
+        if let Some(lim) = kin.limits[j]
+            && (next[j] < lim.min || next[j] > lim.max)
+        {
+            next[j] = next[j].clamp(lim.min, lim.max);
+            qd[j] = if dt > 0.0 { (next[j] - q[j]) / dt } else { 0.0 };
+            blocked[j] = true;
+        }
+    }
+    TeleopStep { state: TeleopState { q: next, qd }, spools, torque, circuit, alone, q_alone, blocked }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::machine::Machine;
+    use approx::assert_relative_eq;
+
+    const RATES: [f64; 3] = [1.0, 1.0, 1.0];
+
+    #[test]
+    fn jog_moves_the_end_effector_along_the_commanded_velocity() {
+        let m = Machine::bundled().unwrap();
+        let q0 = [0.3, 0.1, -1.4];
+        let p0 = m.forward(&q0);
+        let v = [0.2, -0.1, 0.05];
+        let s = jog(&m.kinematics, &q0, v, 0.5, RATES);
+        assert_eq!(s.blocked, [false; 3]);
+        for i in 0..3 {
+            assert_relative_eq!(s.xyz[i], p0[i] + v[i] * 0.5, epsilon = 2e-3);
+        }
+        // The jogged pose is one IK recovers (elbow up, within limits): a capturable knot.
+        let back = m.solve_knot(&s.xyz, 0).unwrap();
+        for j in 0..3 {
+            assert_relative_eq!(back[j], s.q[j], epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn jog_stops_at_a_joint_limit_and_never_passes_it() {
+        let m = Machine::bundled().unwrap();
+        let lim = m.kinematics.limits[1].unwrap();
+        // Straight up for a long time: the boom reaches its upper limit and stays there.
+        let mut q = [0.0, 0.3, -1.0];
+        for _ in 0..200 {
+            let s = jog(&m.kinematics, &q, [0.0, 0.0, 0.5], 0.05, RATES);
+            for j in 1..3 {
+                let l = m.kinematics.limits[j].unwrap();
+                assert!(s.q[j] >= l.min && s.q[j] <= l.max);
+            }
+            q = s.q;
+        }
+        assert_relative_eq!(q[1], lim.max, epsilon = 1e-12);
+        let s = jog(&m.kinematics, &q, [0.0, 0.0, 0.5], 0.05, RATES);
+        assert!(s.blocked[1]);
+    }
+
+    #[test]
+    fn jog_respects_the_rate_limit() {
+        let m = Machine::bundled().unwrap();
+        let q0 = [0.0, 0.1, -1.4];
+        let rates = [0.05, 0.05, 0.05];
+        let s = jog(&m.kinematics, &q0, [5.0, 0.0, 0.0], 0.1, rates);
+        for j in 0..3 {
+            assert!((s.q[j] - q0[j]).abs() <= 0.05 * 0.1 + 1e-12);
+        }
+    }
+
+    fn stick_velocity(m: &Machine, swing: f64, payload: f64) -> f64 {
+        let chain = m.chain_with_payload(payload);
+        let st = TeleopState { q: [0.0, 0.2, -1.3], qd: [0.0; 3] };
+        teleop_step(&m.hydraulics, &m.kinematics, &chain, &st, [swing, 0.0, 1.0], 0.05).state.qd[2]
+    }
+
+    #[test]
+    fn swing_demand_starves_the_stick_and_payload_slows_it() {
+        let m = Machine::bundled().unwrap();
+        let (alone, half, full) = (stick_velocity(&m, 0.0, 0.0), stick_velocity(&m, 0.5, 0.0), stick_velocity(&m, 1.0, 0.0));
+        assert!(alone > half && half > full, "{alone} {half} {full}");
+        // Raising the boom at full spool: a payload lowers its speed.
+        let chain0 = m.chain_with_payload(0.0);
+        let chain5 = m.chain_with_payload(2000.0);
+        let st = TeleopState { q: [0.0, 0.0, -1.5], qd: [0.0; 3] };
+        let up0 = teleop_step(&m.hydraulics, &m.kinematics, &chain0, &st, [0.0, 1.0, 0.0], 0.05).state.qd[1];
+        let up5 = teleop_step(&m.hydraulics, &m.kinematics, &chain5, &st, [0.0, 1.0, 0.0], 0.05).state.qd[1];
+        assert!(up0 > up5 && up5 > 0.0, "{up0} {up5}");
+    }
+
+    #[test]
+    fn teleop_holds_joints_at_their_limits() {
+        let m = Machine::bundled().unwrap();
+        let lim = m.kinematics.limits[1].unwrap();
+        let mut st = TeleopState { q: [0.0, lim.max - 0.01, -1.2], qd: [0.0; 3] };
+        for _ in 0..40 {
+            st = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [0.0, 1.0, 0.0], 0.05).state;
+            assert!(st.q[1] <= lim.max);
+        }
+        assert_relative_eq!(st.q[1], lim.max);
+        let s = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [0.0, 1.0, 0.0], 0.05);
+        assert_eq!(s.spools[1], 0.0);
+        assert_eq!(s.state.qd[1], 0.0);
+    }
+
+    #[test]
+    fn neutral_levers_hold_the_machine_still() {
+        let m = Machine::bundled().unwrap();
+        let st = TeleopState { q: [0.4, 0.2, -1.3], qd: [0.0; 3] };
+        let s = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [0.0; 3], 0.1);
+        assert_eq!(s.state.q, st.q);
+        assert_eq!(s.k_factors(), (1.0, 1.0, 1.0));
+    }
+
+    #[test]
+    fn the_operators_desired_flows_exceed_the_pump_when_swing_and_stick_are_both_full() {
+        // Full swing plus full stick asks line 2 for more than the pump gives: k < 1 by the
+        // thesis's rule, and the stick gets less than its lever alone would.
+        let m = Machine::bundled().unwrap();
+        let st = TeleopState { q: [0.0, 0.2, -1.3], qd: [0.0; 3] };
+        let s = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [1.0, 0.0, 1.0], 0.05);
+        assert!(s.k_factors().2 < 1.0, "{:?}", s.k_factors());
+        assert!(s.state.qd[2] < s.alone[2]);
+        assert_relative_eq!(s.state.qd[0], s.alone[0], max_relative = 0.05);
+    }
+}
