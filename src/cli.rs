@@ -9,6 +9,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use hydroplan_core::{Knots, LambdaMethod, Machine, Plan, PlanOptions, PlanRequest, Preset, Progress, ProgressEvent, export, plan, resample_knots};
 
+use crate::app::controller::ControlMode;
 use crate::app::{GuiOptions, run_gui};
 
 /// Minimum-time motion planner for a hydraulic log loader (Dilimot 1999).
@@ -26,6 +27,17 @@ pub struct Cli {
     /// Playback time for --screenshot (s).
     #[arg(long)]
     at: Option<f64>,
+    /// Control mode to open in: mouse, teach (jog and capture) or teleop (drive the valves).
+    #[arg(long, value_enum, default_value_t = ModeArg::Mouse)]
+    mode: ModeArg,
+}
+
+/// `--mode` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ModeArg {
+    Mouse,
+    Teach,
+    Teleop,
 }
 
 #[derive(Debug, Subcommand)]
@@ -103,7 +115,14 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        None => run_gui(GuiOptions { preset: cli.preset, screenshot: cli.screenshot, at: cli.at }),
+        None => {
+            let mode = match cli.mode {
+                ModeArg::Mouse => ControlMode::Mouse,
+                ModeArg::Teach => ControlMode::Teach,
+                ModeArg::Teleop => ControlMode::Teleop,
+            };
+            run_gui(GuiOptions { preset: cli.preset, screenshot: cli.screenshot, at: cli.at, mode })
+        }
         Some(Command::Plan(a)) => plan_cmd(&a),
         Some(Command::Study(Study::Knots(a))) => study_knots(&a),
         Some(Command::Study(Study::Payload(a))) => study_payload(&a),

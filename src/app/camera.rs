@@ -1,6 +1,7 @@
 //! The orbit / pan / zoom camera. Mouse: left-drag on empty ground or right-drag orbits,
 //! middle-drag (or Shift + right-drag) pans, the wheel zooms. Keyboard: arrows orbit, W/A/S/D
-//! pan, +/- zoom, Home resets. Gamepad: right stick orbits, left stick pans, triggers zoom.
+//! pan, +/- zoom, Home resets. Gamepad: right stick orbits, left stick pans, triggers zoom. Keys
+//! and gamepad move the camera only in mouse mode (in teach and teleop they drive the machine).
 //! Nothing moves while egui has the pointer or a knot is dragged.
 
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll, MouseScrollUnit};
@@ -9,6 +10,7 @@ use bevy::prelude::*;
 use bevy_egui::input::EguiWantsInput;
 
 use super::AppSystems;
+use super::controller::ControlMode;
 use super::picking::KnotDrag;
 
 /// Where the camera looks from: yaw and pitch about a focus point, at a distance (Bevy world).
@@ -55,10 +57,13 @@ fn orbit(
     egui: Option<Res<EguiWantsInput>>,
     drag: Res<KnotDrag>,
     gamepads: Query<&Gamepad>,
+    mode: Res<ControlMode>,
 ) {
     let Ok((mut cam, mut tf)) = cams.single_mut() else { return };
     let pointer_free = !egui.as_ref().is_some_and(|e| e.wants_any_pointer_input()) && drag.knot.is_none();
-    let keys_free = !egui.as_ref().is_some_and(|e| e.wants_any_keyboard_input());
+    // In teach and teleop the keys and the gamepad drive the machine; the mouse still orbits.
+    let mouse_mode = *mode == ControlMode::Mouse;
+    let keys_free = mouse_mode && !egui.as_ref().is_some_and(|e| e.wants_any_keyboard_input());
     let before = *cam;
     let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
     if pointer_free {
@@ -94,13 +99,13 @@ fn orbit(
         let pan = (k(KeyCode::KeyD) - k(KeyCode::KeyA)) * right + (k(KeyCode::KeyW) - k(KeyCode::KeyS)) * forward;
         let dist = cam.distance;
         cam.focus += pan * dist * 0.5 * dt;
-        if keys.just_pressed(KeyCode::Home) {
-            *cam = OrbitCamera::default();
-        }
+    }
+    if keys.just_pressed(KeyCode::Home) {
+        *cam = OrbitCamera::default();
     }
     // Gamepad: right stick orbits, left stick pans, triggers zoom.
     let dt = time.delta_secs();
-    for pad in &gamepads {
+    for pad in gamepads.iter().filter(|_| mouse_mode) {
         let (l, r) = (pad.left_stick(), pad.right_stick());
         let dead = |v: Vec2| if v.length() < 0.15 { Vec2::ZERO } else { v };
         let (l, r) = (dead(l), dead(r));

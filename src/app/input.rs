@@ -1,8 +1,10 @@
 //! Keyboard shortcuts, turned into the same messages as the buttons: Space play/pause,
 //! Ctrl+Z undo, Ctrl+Y or Ctrl+Shift+Z redo, Delete the selected knot, Insert add one after it,
-//! P plan, Escape cancel planning.
+//! P plan, Escape cancel planning, F12 save a screenshot (`hydroplan-<n>.png` in the current
+//! folder).
 
 use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy_egui::input::EguiWantsInput;
 
 use super::AppSystems;
@@ -14,7 +16,10 @@ pub(super) fn plugin(app: &mut App) {
     app.add_systems(Update, shortcuts.in_set(AppSystems::Input));
 }
 
+#[allow(clippy::too_many_arguments, reason = "one system for all shortcuts")]
 fn shortcuts(
+    mut commands: Commands,
+    mut shots: Local<u32>,
     keys: Res<ButtonInput<KeyCode>>,
     egui: Option<Res<EguiWantsInput>>,
     path: Res<TaughtPath>,
@@ -50,4 +55,9 @@ fn shortcuts(
     if keys.just_pressed(KeyCode::Escape) {
         plan.write(PlanCommand::Cancel);
     }
+    if keys.just_pressed(KeyCode::F12) {
+        *shots += 1;
+        commands.spawn(Screenshot::primary_window()).observe(save_to_disk(format!("hydroplan-{}.png", *shots)));
+    }
 }
+

@@ -13,6 +13,11 @@ use super::{AppSystems, MachineRes, Notices};
 /// Fewest and most knots the re-sampler offers.
 pub const RESAMPLE_RANGE: std::ops::RangeInclusive<usize> = 2..=30;
 
+/// A captured knot must lie at least this far from its neighbours (m): closer knots make
+/// segments so short that the spline swings wildly between them, and a double press of the
+/// capture button would otherwise add a duplicate.
+pub const MIN_CAPTURE_SPACING_M: f64 = 0.10;
+
 /// One change to the taught path. Indices are 0-based, as in the core's messages.
 #[derive(Message, Debug, Clone, PartialEq)]
 pub enum PathEdit {
@@ -39,6 +44,10 @@ pub enum PathEdit {
     Resample(usize),
     /// Replace the path with a preset's.
     Load(Preset),
+    /// A knot captured at the jogged end-effector position (m): appended after the last knot,
+    /// or replacing knot `replace` (re-capture). Refused within [`MIN_CAPTURE_SPACING_M`] of a
+    /// neighbour.
+    Capture { at: [f64; 3], replace: Option<usize> },
 }
 
 /// Why an edit was refused; the path is left as it was.
@@ -235,6 +244,7 @@ impl TaughtPath {
                 self.changed();
                 Ok(true)
             }
+            PathEdit::Capture { at, replace } => self.capture(machine, *at, *replace),
             PathEdit::Load(preset) => {
                 self.checkpoint(None);
                 self.selected = None;
@@ -243,6 +253,41 @@ impl TaughtPath {
                 Ok(true)
             }
         }
+    }
+
+    /// A captured knot: checked by IK and limits, and for its distance to its neighbours.
+    fn capture(&mut self, machine: &Machine, at: [f64; 3], replace: Option<usize>) -> Result<bool, Refusal> {
+        let n = self.knots.len();
+        let index = replace.unwrap_or(n);
+        if index > n || (replace.is_some() && index == n) {
+            return Err(Refusal { knot: Some(index), attempted: Some(at), reason: format!("there is no knot {index} to re-capture; the path has {n} knots") });
+        }
+        let q = machine.solve_knot(&at, index).map_err(|e| Refusal { knot: Some(index), attempted: Some(at), reason: e.to_string() })?;
+        let neighbours = [index.checked_sub(1), if replace.is_some() { Some(index + 1) } else { None }];
+        for k in neighbours.into_iter().flatten().filter(|&k| k < n) {
+            let d = (0..3).map(|i| (self.knots[k][i] - at[i]).powi(2)).sum::<f64>().sqrt();
+            if d < MIN_CAPTURE_SPACING_M {
+                return Err(Refusal {
+                    knot: Some(index),
+                    attempted: Some(at),
+                    reason: format!("this point is {:.0} mm from knot {k}; move at least {:.0} mm away before capturing", d * 1e3, MIN_CAPTURE_SPACING_M * 1e3),
+                });
+            }
+        }
+        self.checkpoint(None);
+        match replace {
+            Some(k) => {
+                self.knots[k] = at;
+                self.joints[k] = Ok(q);
+            }
+            None => {
+                self.knots.push(at);
+                self.joints.push(Ok(q));
+            }
+        }
+        self.selected = replace;
+        self.changed();
+        Ok(true)
     }
 
     /// Undo (`back`) or redo: the state at the top of one history goes onto the other.
@@ -433,6 +478,30 @@ mod tests {
         p.apply(&m, &PathEdit::Delete(0)).unwrap();
         assert!(p.apply(&m, &PathEdit::Delete(0)).is_err(), "a path keeps 2 knots");
         assert_eq!(p.knots.len(), 2);
+    }
+
+    #[test]
+    fn captures_append_or_replace_and_refuse_close_points() {
+        let m = Machine::bundled().unwrap();
+        let mut p = two_knot_path(&m);
+        let at = [4.0, 2.0, -0.5];
+        assert_eq!(p.apply(&m, &PathEdit::Capture { at, replace: None }), Ok(true));
+        assert_eq!(p.knots.len(), 3);
+        assert_eq!(p.knots[2], at);
+        assert_eq!(p.joints[2].as_ref().unwrap(), &m.solve_knot(&at, 2).unwrap());
+        // Too close to the last knot: refused, path unchanged.
+        let near = [4.05, 2.0, -0.5];
+        let r = p.apply(&m, &PathEdit::Capture { at: near, replace: None }).unwrap_err();
+        assert!(r.reason.contains("mm from knot 2"), "{}", r.reason);
+        assert_eq!(p.knots.len(), 3);
+        // Re-capture knot 1 elsewhere; unreachable points are refused.
+        let moved = [3.5, 2.5, -0.2];
+        assert_eq!(p.apply(&m, &PathEdit::Capture { at: moved, replace: Some(1) }), Ok(true));
+        assert_eq!(p.knots[1], moved);
+        assert!(p.apply(&m, &PathEdit::Capture { at: [20.0, 0.0, 0.0], replace: None }).is_err());
+        assert!(p.apply(&m, &PathEdit::Capture { at, replace: Some(7) }).is_err());
+        p.apply(&m, &PathEdit::Undo).unwrap();
+        assert_eq!(p.knots[1], [3.0, 3.0, 0.0]);
     }
 
     #[test]

@@ -6,6 +6,10 @@
 //! path ([`knots::TaughtPath`]) → the plan ([`planning::ActivePlan`]) → playback
 //! ([`playback::MachinePose`]) → gauges ([`gauges::Gauges`]) → what is drawn.
 //!
+//! The controller ([`controller::OperatorInput`], gamepads and keys) drives teach mode
+//! ([`teach`]: jog and capture knots, sent as the same path edits) and teleop mode ([`teleop`]:
+//! the sticks are valve levers; the pose and the gauges come from the core's forward solve).
+//!
 //! Everything up to the gauges is [`LogicPlugin`] and runs under `MinimalPlugins` without a
 //! window, so `tests/` drive the same code the mouse does. The window adds `scene`, `camera`,
 //! `picking` and `ui`, which only draw and turn gestures into those messages.
@@ -17,6 +21,7 @@ use bevy::prelude::*;
 use hydroplan_core::{Knots, Machine, Preset};
 
 mod camera;
+pub mod controller;
 mod frame_time;
 pub mod gauges;
 mod input;
@@ -26,6 +31,8 @@ pub mod planning;
 pub mod playback;
 mod scene;
 mod screenshot;
+pub mod teach;
+pub mod teleop;
 mod ui;
 pub mod units;
 
@@ -38,12 +45,14 @@ pub struct GuiOptions {
     pub screenshot: Option<PathBuf>,
     /// Playback time of the screenshot (s).
     pub at: Option<f64>,
+    /// Control mode at start.
+    pub mode: controller::ControlMode,
 }
 
 /// The order of one frame: input → edits → planning → playback → gauges → drawing.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum AppSystems {
-    /// Gestures (mouse, keyboard) turned into messages.
+    /// Gestures (mouse, keyboard, gamepad) turned into messages; teach and teleop steps.
     Input,
     /// Path edits applied, autosave, path preview.
     Edit,
@@ -116,7 +125,7 @@ impl Plugin for LogicPlugin {
             .insert_resource(notices)
             .insert_resource(knots::Autosave { path: autosave });
         knots::insert_path(app, preset);
-        app.add_plugins((knots::plugin, planning::plugin, playback::plugin, gauges::plugin));
+        app.add_plugins((controller::plugin, teach::plugin, teleop::plugin, knots::plugin, planning::plugin, playback::plugin, gauges::plugin));
         if self.plan_at_start {
             app.world_mut().write_message(planning::PlanCommand::Start);
         }
@@ -202,6 +211,7 @@ pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
             .set(bevy::log::LogPlugin { filter: "wgpu=error,naga=warn,bevy_render=warn,hydroplan=info".into(), ..default() }),
     );
     app.add_plugins(LogicPlugin { preset: opts.preset.clone(), state_dir: None, plan_at_start: true });
+    app.insert_resource(opts.mode);
     app.add_plugins((scene::plugin, camera::plugin, input::plugin, picking::plugin, ui::plugin, frame_time::plugin, screenshot::plugin_seek));
     if let Some(path) = opts.screenshot.clone() {
         app.add_plugins(screenshot::ScreenshotPlugin { path, at: opts.at.unwrap_or(0.0) });

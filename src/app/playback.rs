@@ -57,6 +57,8 @@ pub enum PoseSource {
     Plan,
     /// A knot of the taught path.
     Knot(usize),
+    /// Live: the jogged arm (teach) or the driven machine (teleop) sets the joints itself.
+    Live,
 }
 
 /// The joint angles the machine is drawn in.
@@ -78,6 +80,9 @@ pub(super) fn plugin(app: &mut App) {
 /// Dragging or selecting a knot shows the machine at that knot.
 fn follow_edits(mut edits: MessageReader<PathEdit>, mut pose: ResMut<MachinePose>, mut playback: ResMut<Playback>) {
     for e in edits.read() {
+        if pose.source == PoseSource::Live {
+            continue;
+        }
         if let PathEdit::Move { knot, .. } | PathEdit::Select(Some(knot)) = e {
             pose.source = PoseSource::Knot(*knot);
             playback.playing = false;
@@ -159,6 +164,7 @@ fn update_pose(active: Res<ActivePlan>, playback: Res<Playback>, path: Res<Taugh
             None => path.joints.iter().find_map(|q| q.as_ref().ok().copied()),
         },
         PoseSource::Knot(k) => path.joints.get(k).and_then(|q| q.as_ref().ok().copied()),
+        PoseSource::Live => None,
     };
     if let Some(j) = joints
         && j != pose.joints

@@ -17,6 +17,9 @@ use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine}
 use hydroplan_core::{LambdaMethod, Plan, PlanOptions, Preset, Sample, Trajectory, export};
 
 use super::camera::OrbitCamera;
+use super::controller::{ControlMode, OperatorInput, SetMode};
+use super::teach::Teach;
+use super::teleop::{ARRIVE_TOLERANCE_M, LeverPattern, Recording, Teleop, TeleopCommand};
 use super::gauges::{GaugeReading, Gauges};
 use super::knots::{EditOutcome, PathEdit, PathPreview, RESAMPLE_RANGE, TaughtPath};
 use super::planning::{ActivePlan, PlanCommand, PlanStatus, Planner, WhatIf};
@@ -82,6 +85,10 @@ struct View<'w> {
     what_if: Res<'w, WhatIf>,
     playback: Res<'w, Playback>,
     gauges: Res<'w, Gauges>,
+    mode: Res<'w, ControlMode>,
+    input: Res<'w, OperatorInput>,
+    teach: Res<'w, Teach>,
+    teleop: Res<'w, Teleop>,
 }
 
 /// Everything the panels send.
@@ -90,6 +97,8 @@ struct Out<'w> {
     edit: MessageWriter<'w, PathEdit>,
     plan: MessageWriter<'w, PlanCommand>,
     play: MessageWriter<'w, PlaybackCommand>,
+    mode: MessageWriter<'w, SetMode>,
+    teleop: MessageWriter<'w, TeleopCommand>,
 }
 
 pub(super) fn plugin(app: &mut App) {
@@ -153,6 +162,8 @@ fn panels(
     });
     egui::Panel::left("path").resizable(true).default_size(330.0).show(&mut root, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
+            controller_panel(ui, &view, &mut out);
+            ui.separator();
             path_panel(ui, &view, &mut out, &mut state, &mut notices);
             ui.separator();
             planning_panel(ui, &view, &mut out, &mut state, &mut notices);
@@ -179,6 +190,7 @@ fn panels(
         }
         knot_labels(&ctx, &cam, cam_tf, &knots, &view, free);
     }
+    view_overlay(&ctx, &view, free);
     Ok(())
 }
 
@@ -205,6 +217,169 @@ fn knot_labels(ctx: &egui::Context, cam: &Camera, cam_tf: &GlobalTransform, knot
         painter.rect_filled(rect, 4.0, Color32::from_rgba_unmultiplied(170, 20, 20, 220));
         painter.galley(rect.min + egui::vec2(5.0, 3.0), galley, Color32::WHITE);
     }
+}
+
+/// Big time and k in the 3D view's corner (for the back of the room), and the mouse hints.
+fn view_overlay(ctx: &egui::Context, view: &View, free: egui::Rect) {
+    let painter = ctx.layer_painter(egui::LayerId::background()).with_clip_rect(free);
+    let mut y = free.top() + 8.0;
+    let mut line = |text: String, size: f32, color: Color32| {
+        let g = painter.layout_no_wrap(text, egui::FontId::proportional(size), color);
+        let rect = egui::Rect::from_min_size(egui::pos2(free.left() + 8.0, y), g.size() + egui::vec2(10.0, 4.0));
+        painter.rect_filled(rect, 4.0, Color32::from_white_alpha(190));
+        painter.galley(rect.min + egui::vec2(5.0, 2.0), g, color);
+        y = rect.bottom() + 4.0;
+    };
+    match *view.mode {
+        ControlMode::Teach => line("TEACH: sticks jog the grapple, South captures".into(), 18.0, Color32::from_rgb(0, 90, 170)),
+        ControlMode::Teleop => {
+            line("TELEOP: sticks are the valve levers".into(), 18.0, Color32::from_rgb(150, 0, 120));
+            if let Some(g) = view.gauges.reading.as_ref().filter(|g| g.live) {
+                let k = g.sample.hydraulics.k;
+                line(format!("k = {k:.2}"), 22.0, if k < 1.0 - 1e-9 { BAD } else { Color32::DARK_GREEN });
+            }
+        }
+        ControlMode::Mouse => {}
+    }
+    if let (Some(plan), Some(g)) = (&view.active.plan, view.gauges.reading.as_ref().filter(|g| !g.live)) {
+        line(format!("t = {:.2} s of {:.2} s", g.t, plan.duration()), 22.0, Color32::BLACK);
+        let k = g.sample.hydraulics.k;
+        line(format!("k = {k:.2}"), 22.0, if k < 1.0 - 1e-9 { BAD } else { Color32::DARK_GREEN });
+        if g.what_if {
+            line(format!("what-if: {:.0} kg on this timing", g.payload_kg), 16.0, WARN);
+        }
+        if view.active.is_stale(&view.path) {
+            line("path edited since this plan: press Plan".into(), 16.0, WARN);
+        }
+    }
+    let hint = "drag a knot: move it · Shift+drag: up/down · drag empty space or right-drag: orbit · middle-drag: pan · wheel: zoom · Home: reset view";
+    let g = painter.layout(hint.into(), egui::FontId::proportional(12.5), Color32::from_gray(30), free.width() - 20.0);
+    let rect = egui::Rect::from_min_size(egui::pos2(free.left() + 8.0, free.bottom() - g.size().y - 10.0), g.size() + egui::vec2(8.0, 4.0));
+    painter.rect_filled(rect, 3.0, Color32::from_white_alpha(170));
+    painter.galley(rect.min + egui::vec2(4.0, 2.0), g, Color32::BLACK);
+}
+
+/// Mode, gamepads, the bindings of the mode, and teach or teleop read-outs.
+fn controller_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
+    ui.heading("Control");
+    ui.horizontal(|ui| {
+        for (m, key) in [(ControlMode::Mouse, "F1"), (ControlMode::Teach, "F2"), (ControlMode::Teleop, "F3")] {
+            let text = m.label().split(' ').next().unwrap_or("");
+            if ui.selectable_label(*view.mode == m, format!("{text} ({key})")).on_hover_text(m.label()).clicked() && *view.mode != m {
+                out.mode.write(SetMode(m));
+            }
+        }
+    });
+    let pads = &view.input.gamepads;
+    if pads.is_empty() {
+        ui.label(RichText::new("No gamepad: the keys in brackets do the same.").small());
+    } else {
+        ui.label(RichText::new(format!("Gamepad: {}", pads.join(", "))).small());
+    }
+    match *view.mode {
+        ControlMode::Mouse => {
+            ui.label(RichText::new("Drag knots with the mouse; F2 teaches with a gamepad or keys, F3 drives the valves.").small());
+        }
+        ControlMode::Teach => teach_ui(ui, view),
+        ControlMode::Teleop => teleop_ui(ui, view, out),
+    }
+}
+
+/// One binding per row: what it does, gamepad, keyboard.
+fn bindings_ui(ui: &mut egui::Ui, id: &str, rows: &[(&str, &str, &str)]) {
+    egui::Grid::new(id).num_columns(3).spacing([8.0, 2.0]).striped(true).show(ui, |ui| {
+        for (what, pad, key) in rows {
+            ui.label(RichText::new(*what).small());
+            ui.label(RichText::new(*pad).small().strong());
+            ui.label(RichText::new(*key).small().monospace());
+            ui.end_row();
+        }
+    });
+}
+
+fn teach_ui(ui: &mut egui::Ui, view: &View) {
+    let p = view.teach.xyz;
+    ui.label(RichText::new(format!("End-effector x {:.2}  y {:.2}  z {:.2} m", p[0], p[1], p[2])).monospace());
+    let q = view.teach.q;
+    ui.label(RichText::new(format!("swing {:.1}°  boom {:.1}°  stick {:.1}°", deg(q[0]), deg(q[1]), deg(q[2]))).monospace());
+    if let Some(s) = view.teach.status(&view.machine) {
+        ui.colored_label(WARN, s);
+    }
+    let target = match view.path.selected {
+        Some(k) => format!("Capture re-captures knot {k} (D-pad down: append instead)"),
+        None => format!("Capture appends knot {}", view.path.knots.len()),
+    };
+    ui.label(RichText::new(target).strong());
+    bindings_ui(
+        ui,
+        "teach_bindings",
+        &[
+            ("jog forward/back, left/right", "left stick", "W A S D"),
+            ("jog up/down", "right stick ↕", "↑ ↓"),
+            ("fine → fast", "right trigger", "Shift"),
+            ("capture knot", "South (A)", "Enter"),
+            ("delete last knot", "East (B)", "Backspace"),
+            ("select previous/next", "D-pad ◀ ▶", "[ ]"),
+            ("select none", "D-pad ▼", "\\"),
+            ("plan / play", "Start / Select", "P / Space"),
+            ("teleop", "West (X)", "F3"),
+        ],
+    );
+}
+
+fn teleop_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
+    let tp = &view.teleop;
+    ui.horizontal(|ui| {
+        ui.label("Levers");
+        for p in [LeverPattern::Iso, LeverPattern::Sae] {
+            if ui.selectable_label(tp.pattern == p, if p == LeverPattern::Iso { "ISO" } else { "SAE" }).on_hover_text(p.label()).clicked() && tp.pattern != p {
+                out.teleop.write(TeleopCommand::SetPattern(p));
+            }
+        }
+    });
+    ui.label(RichText::new(tp.pattern.label()).small());
+    if let Some(step) = &tp.last {
+        ui.label(RichText::new("Joint speed: delivered / lever alone (deg/s)").strong());
+        for j in 0..3 {
+            let (got, alone) = (step.state.qd[j], step.alone[j]);
+            let share = if alone.abs() > 1e-9 { (got / alone).clamp(0.0, 1.0) } else { 1.0 };
+            ui.horizontal(|ui| {
+                ui.label(RichText::new(format!("{:<5}", JOINTS[j])).monospace().color(joint_color(j)));
+                let text = format!("{:+.1} / {:+.1}  lever {:+.0} %", deg(got), deg(alone), step.spools[j] * 100.0);
+                let bar = egui::ProgressBar::new(share as f32).fill(if share < 0.999 { BAD } else { joint_color(j) }).text(text).desired_width(240.0);
+                ui.add(bar).on_hover_text("the bar is the share of its lever's own speed the joint gets: below full, the pumps or the swing's priority hold it back");
+            });
+        }
+    }
+    let rec = match &tp.recording {
+        Recording::Off => "Record: drive from the first knot to the last, timed".to_string(),
+        Recording::Armed { .. } => "Recording armed at knot 0: move a lever to start the clock".to_string(),
+        Recording::Running { start_t, .. } => format!("Recording: {:.1} s (arrive within {:.0} mm of the last knot)", tp.t - start_t, ARRIVE_TOLERANCE_M * 1e3),
+        Recording::Done { operator_s, optimum_s: Some(o) } => format!("Operator {operator_s:.2} s vs optimum {o:.2} s ({:+.0} %)", (operator_s / o - 1.0) * 100.0),
+        Recording::Done { operator_s, optimum_s: None } => format!("Operator {operator_s:.2} s (plan this path to compare)"),
+    };
+    ui.horizontal(|ui| {
+        let running = matches!(tp.recording, Recording::Armed { .. } | Recording::Running { .. });
+        if ui.button(if running { "■ Stop" } else { "● Record" }).clicked() {
+            out.teleop.write(TeleopCommand::ToggleRecording);
+        }
+        ui.label(rec);
+    });
+    let (swing_y, boom_y) = if tp.pattern == LeverPattern::Iso { ("left stick ↔", "right stick ↕") } else { ("left stick ↔", "left stick ↕") };
+    let stick_y = if tp.pattern == LeverPattern::Iso { "left stick ↕" } else { "right stick ↕" };
+    let (kb_boom, kb_stick) = if tp.pattern == LeverPattern::Iso { ("↑ ↓", "W S") } else { ("W S", "↑ ↓") };
+    bindings_ui(
+        ui,
+        "teleop_bindings",
+        &[
+            ("swing left/right", swing_y, "A D"),
+            ("boom down/up", boom_y, kb_boom),
+            ("stick out/in", stick_y, kb_stick),
+            ("record / stop", "North (Y)", "R"),
+            ("plan / play", "Start / Select", "P / Space"),
+            ("teach", "West (X)", "F2"),
+        ],
+    );
 }
 
 fn path_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiState, notices: &mut Notices) {
@@ -654,11 +829,16 @@ fn gauges_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiSta
         ui.label("Plan the path to see the pumps at work.");
         return;
     };
-    ui.heading(format!("Gauges at t = {:.2} s", g.t));
-    if g.what_if {
-        ui.colored_label(WARN, format!("What-if: the plan's timing with {:.0} kg", g.payload_kg));
+    if g.live {
+        ui.heading("Live gauges (teleop)");
+        ui.label(format!("Payload {:.0} kg; demand = what each lever asks on its own", g.payload_kg));
     } else {
-        ui.label(format!("Payload {:.0} kg", g.payload_kg));
+        ui.heading(format!("Gauges at t = {:.2} s", g.t));
+        if g.what_if {
+            ui.colored_label(WARN, format!("What-if: the plan's timing with {:.0} kg", g.payload_kg));
+        } else {
+            ui.label(format!("Payload {:.0} kg", g.payload_kg));
+        }
     }
     let h = &g.sample.hydraulics;
     pump_gauge_ui(ui, "Pump 1, line 1 (boom)", &[(JOINTS[1], g.sample.q_desired[1], joint_color(1))], h.q_available);
@@ -667,6 +847,9 @@ fn gauges_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiSta
     pump_curve_ui(ui, &view.machine.hydraulics.pump.table.points().collect::<Vec<_>>(), g);
     factors_ui(ui, g);
     spools_ui(ui, &g.sample);
+    if g.live {
+        return;
+    }
     ui.separator();
     ui.label(RichText::new("What-if: same timing, another payload").strong());
     ui.horizontal(|ui| {
@@ -752,6 +935,10 @@ fn factors_ui(ui: &mut egui::Ui, g: &GaugeReading) {
         ui.label(big(h.k2, "k2")).on_hover_text("priority: swing before stick on line 2 (3.11)");
         ui.label(big(h.k, "k")).on_hover_text("k = k1 k2");
     });
+    if g.live {
+        ui.label(RichText::new("k of the levers' demand against the pump flow now (3.8–3.11)").small());
+        return;
+    }
     let lc = if g.lambda > 1.0 + 1e-9 { BAD } else { Color32::DARK_GREEN };
     ui.label(RichText::new(format!("λ = 1 / min k = {:.3}", g.lambda)).size(16.0).color(lc)).on_hover_text("time scaling that makes the whole motion feasible (Sec. 3.2.2)");
 }

@@ -1,0 +1,231 @@
+//! Teleop mode: the sticks are the valve levers (ISO or SAE pattern) and the machine moves with
+//! the velocities the core's forward steady-state solve delivers for those spools
+//! ([`teleop_step`]: pump limit, swing-over-stick priority, payload), so full swing plus full
+//! stick shows the stick slowing (Fig. 3.17). North records a run from the path's first knot to
+//! its last and compares its time with the planned optimum ("operator vs optimum").
+
+use bevy::prelude::*;
+use hydroplan_core::teleop::{TeleopState, TeleopStep, teleop_step};
+
+use super::controller::{ControlMode, ControllerRead, OperatorInput, Press};
+use super::knots::TaughtPath;
+use super::planning::ActivePlan;
+use super::playback::{MachinePose, PoseSource};
+use super::{AppSystems, MachineRes, Notices};
+
+/// A recorded run has arrived when the end-effector is this close to the last knot (m): about
+/// a grapple's opening, where an operator would start to close it.
+pub const ARRIVE_TOLERANCE_M: f64 = 0.25;
+/// Longest teleop integration step (s); longer frames are split so a slow frame never jumps.
+const MAX_STEP_S: f64 = 0.02;
+/// Longest frame integrated at all (s): after a stall the machine does not leap.
+const MAX_FRAME_S: f64 = 0.25;
+
+/// Which stick moves which joint, as on real excavators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LeverPattern {
+    /// ISO (excavator): left stick swing (x) and stick (y, forward = out); right stick boom
+    /// (y, forward = down).
+    #[default]
+    Iso,
+    /// SAE (backhoe): left stick swing (x) and boom (y, forward = down); right stick stick
+    /// (y, forward = out).
+    Sae,
+}
+
+impl LeverPattern {
+    /// Name shown in the panel.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Iso => "ISO (left: swing + stick, right: boom)",
+            Self::Sae => "SAE (left: swing + boom, right: stick)",
+        }
+    }
+
+    /// Spool commands (swing, boom, stick; −1 … 1, positive towards larger θ) for the sticks.
+    /// Stick right swings right (clockwise from above, θ1 falling); forward on the boom lever
+    /// lowers the boom (θ2 falling); forward on the stick lever swings the stick out (θ3 rising).
+    pub fn spools(self, input: &OperatorInput) -> [f64; 3] {
+        let (lx, ly, ry) = (f64::from(input.left.x), f64::from(input.left.y), f64::from(input.right.y));
+        match self {
+            Self::Iso => [-lx, -ry, ly],
+            Self::Sae => [-lx, -ly, ry],
+        }
+    }
+}
+
+/// Where a recorded run stands.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Recording {
+    /// Not recording.
+    #[default]
+    Off,
+    /// The machine waits at the first knot; the clock starts with the first lever movement.
+    Armed {
+        /// The last knot (m).
+        target: [f64; 3],
+    },
+    /// The clock runs until the end-effector reaches the last knot.
+    Running {
+        /// Teleop clock at the start (s).
+        start_t: f64,
+        /// The last knot (m).
+        target: [f64; 3],
+    },
+    /// The run arrived.
+    Done {
+        /// The operator's time from first lever movement to arrival (s).
+        operator_s: f64,
+        /// The planned optimum on the same knots, if the active plan is for this path (s).
+        optimum_s: Option<f64>,
+    },
+}
+
+/// What the teleop panel (or a test) asks for.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub enum TeleopCommand {
+    /// Use this lever pattern.
+    SetPattern(LeverPattern),
+    /// Start recording (the machine goes to the first knot), or stop the run in progress.
+    ToggleRecording,
+}
+
+/// The driven machine.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct Teleop {
+    /// Joint angles and velocities.
+    pub state: TeleopState,
+    /// Teleop clock (s).
+    pub t: f64,
+    /// The last step: spools, loads, circuit, what each lever alone would give.
+    pub last: Option<TeleopStep>,
+    /// Lever pattern.
+    pub pattern: LeverPattern,
+    /// Operator-versus-optimum run.
+    pub recording: Recording,
+    /// Whether `state` has been taken from the drawn pose since teleop was entered.
+    pub started: bool,
+}
+
+pub(super) fn plugin(app: &mut App) {
+    app.init_resource::<Teleop>()
+        .add_message::<TeleopCommand>()
+        .add_systems(Update, (commands, drive).chain().in_set(AppSystems::Input).in_set(ControllerRead));
+}
+
+/// Equal integration steps a frame of `frame` s is split into (none for an empty frame).
+pub fn substeps(frame: f64) -> usize {
+    if frame > 0.0 { (frame / MAX_STEP_S).ceil() as usize } else { 0 }
+}
+
+fn commands(
+    mut cmds: MessageReader<TeleopCommand>,
+    input: Res<OperatorInput>,
+    mode: Res<ControlMode>,
+    path: Res<TaughtPath>,
+    mut teleop: ResMut<Teleop>,
+    mut pose: ResMut<MachinePose>,
+    mut notices: ResMut<Notices>,
+) {
+    let mut toggle = *mode == ControlMode::Teleop && input.just(Press::Record);
+    for c in cmds.read() {
+        match c {
+            TeleopCommand::SetPattern(p) => teleop.pattern = *p,
+            TeleopCommand::ToggleRecording => toggle = !toggle,
+        }
+    }
+    if !toggle {
+        return;
+    }
+    if *mode != ControlMode::Teleop {
+        notices.push("switch to Teleop mode (F3) to record a run");
+        return;
+    }
+    if matches!(teleop.recording, Recording::Armed { .. } | Recording::Running { .. }) {
+        teleop.recording = Recording::Off;
+        notices.push("recording stopped");
+        return;
+    }
+    let (Some(Ok(first)), Some(target)) = (path.joints.first(), path.knots.last().copied()) else {
+        notices.push("cannot record: the path's first knot has no valid joint angles");
+        return;
+    };
+    if path.knots.len() < 2 {
+        notices.push("cannot record: the path needs a first and a last knot");
+        return;
+    }
+    teleop.state = TeleopState { q: *first, qd: [0.0; 3] };
+    teleop.started = true;
+    teleop.recording = Recording::Armed { target };
+    pose.source = PoseSource::Live;
+    pose.joints = *first;
+    notices.push(format!("recording: drive from knot 0 to knot {} (within {:.0} mm); the clock starts with your first move", path.knots.len() - 1, ARRIVE_TOLERANCE_M * 1e3));
+}
+
+#[allow(clippy::too_many_arguments, reason = "teleop reads the controller and the plan and writes the pose")]
+fn drive(
+    mode: Res<ControlMode>,
+    input: Res<OperatorInput>,
+    time: Res<Time>,
+    machine: Res<MachineRes>,
+    path: Res<TaughtPath>,
+    active: Res<ActivePlan>,
+    mut teleop: ResMut<Teleop>,
+    mut pose: ResMut<MachinePose>,
+    mut notices: ResMut<Notices>,
+    mut chain: Local<Option<(f64, hydroplan_core::dynamics::Chain)>>,
+) {
+    if *mode != ControlMode::Teleop {
+        if teleop.started {
+            teleop.started = false;
+            teleop.last = None;
+            teleop.recording = Recording::Off;
+            if *mode == ControlMode::Mouse && pose.source == PoseSource::Live {
+                pose.source = PoseSource::Plan;
+            }
+        }
+        return;
+    }
+    if !teleop.started {
+        teleop.state = TeleopState { q: pose.joints, qd: [0.0; 3] };
+        teleop.started = true;
+    }
+    if chain.as_ref().is_none_or(|(kg, _)| *kg != path.payload_kg) {
+        *chain = Some((path.payload_kg, machine.chain_with_payload(path.payload_kg)));
+    }
+    let Some((_, chain)) = chain.as_ref() else { return };
+    let spools = teleop.pattern.spools(&input);
+    let frame = time.delta_secs_f64().min(MAX_FRAME_S);
+    let steps = substeps(frame);
+    let dt = frame / steps as f64;
+    let mut step = teleop_step(&machine.hydraulics, &machine.kinematics, chain, &teleop.state, spools, 0.0);
+    for _ in 0..steps {
+        step = teleop_step(&machine.hydraulics, &machine.kinematics, chain, &teleop.state, spools, dt);
+        teleop.state = step.state;
+        teleop.t += dt;
+    }
+    teleop.last = Some(step);
+    pose.source = PoseSource::Live;
+    if pose.joints != teleop.state.q {
+        pose.joints = teleop.state.q;
+    }
+    // Operator versus optimum.
+    let xyz = machine.forward(&teleop.state.q);
+    let t = teleop.t;
+    match teleop.recording.clone() {
+        Recording::Armed { target } if input.moving() => teleop.recording = Recording::Running { start_t: t, target },
+        Recording::Running { start_t, target } => {
+            let d = (0..3).map(|i| (xyz[i] - target[i]).powi(2)).sum::<f64>().sqrt();
+            if d <= ARRIVE_TOLERANCE_M {
+                let operator_s = t - start_t;
+                let optimum_s = active.plan.as_ref().filter(|_| !active.is_stale(&path)).map(|p| p.duration());
+                notices.push(match optimum_s {
+                    Some(o) => format!("arrived in {operator_s:.2} s; the planned optimum is {o:.2} s ({:+.0} %)", (operator_s / o - 1.0) * 100.0),
+                    None => format!("arrived in {operator_s:.2} s; plan this path to compare with the optimum"),
+                });
+                teleop.recording = Recording::Done { operator_s, optimum_s };
+            }
+        }
+        _ => {}
+    }
+}

@@ -1,0 +1,339 @@
+//! Teach and teleop under `MinimalPlugins` + Bevy's input plugin, driven by a synthetic gamepad
+//! (a spawned entity, its connection event and raw axis/button events, as gilrs sends them) or
+//! by keyboard events, and checked against the core's kinematics and forward hydraulic solve.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use approx::assert_relative_eq;
+use bevy::input::ButtonState;
+use bevy::input::gamepad::{GamepadConnection, GamepadConnectionEvent, RawGamepadAxisChangedEvent, RawGamepadButtonChangedEvent, RawGamepadEvent};
+use bevy::input::keyboard::{Key, KeyboardInput};
+use bevy::input::InputPlugin;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use hydroplan::app::LogicPlugin;
+use hydroplan::app::controller::{ControlMode, OperatorInput, STICK_DEADZONE, SetMode, deadzone};
+use hydroplan::app::gauges::Gauges;
+use hydroplan::app::knots::{EditOutcome, PathEdit, TaughtPath};
+use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner};
+use hydroplan::app::playback::{MachinePose, PlaybackCommand};
+use hydroplan::app::teach::{FINE_SPEED_M_S, Teach};
+use hydroplan::app::teleop::{Recording, Teleop, TeleopCommand, substeps};
+use hydroplan_core::teleop::{TeleopState, teleop_step};
+use hydroplan_core::{Knots, Machine, Preset};
+
+const FRAME_S: f64 = 0.05;
+
+fn preset_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml")
+}
+
+fn app(name: &str) -> App {
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("hydroplan-pad-{name}-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, InputPlugin)).add_plugins(LogicPlugin { preset: Some(preset_path()), state_dir: Some(dir), plan_at_start: false });
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(FRAME_S)));
+    app.update();
+    app.update();
+    app
+}
+
+fn send<M: Message>(app: &mut App, m: M) {
+    app.world_mut().write_message(m);
+    app.update();
+}
+
+fn connect(app: &mut App) -> Entity {
+    let pad = app.world_mut().spawn_empty().id();
+    let connected = GamepadConnection::Connected { name: "Test pad".into(), vendor_id: None, product_id: None };
+    send(app, GamepadConnectionEvent::new(pad, connected));
+    pad
+}
+
+fn axis(app: &mut App, pad: Entity, a: GamepadAxis, v: f32) {
+    app.world_mut().write_message(RawGamepadEvent::Axis(RawGamepadAxisChangedEvent::new(pad, a, v)));
+}
+
+fn button(app: &mut App, pad: Entity, b: GamepadButton, v: f32) {
+    app.world_mut().write_message(RawGamepadEvent::Button(RawGamepadButtonChangedEvent::new(pad, b, v)));
+}
+
+/// Press and release a button: one frame with it down, one with it up.
+fn tap(app: &mut App, pad: Entity, b: GamepadButton) {
+    button(app, pad, b, 1.0);
+    app.update();
+    button(app, pad, b, 0.0);
+    app.update();
+}
+
+fn key(app: &mut App, code: KeyCode, key: Key, state: ButtonState) {
+    app.world_mut().write_message(KeyboardInput { key_code: code, logical_key: key, state, text: None, repeat: false, window: Entity::PLACEHOLDER });
+}
+
+fn teach_at_knot(app: &mut App, k: usize) {
+    send(app, PlaybackCommand::PoseAtKnot(k));
+    send(app, SetMode(ControlMode::Teach));
+}
+
+fn horizontal_reach(p: &[f64; 3]) -> f64 {
+    (p[0] * p[0] + p[1] * p[1]).sqrt()
+}
+
+#[test]
+fn a_captured_knot_lands_where_the_jog_took_the_end_effector() {
+    let mut app = app("capture");
+    let machine = Machine::bundled().unwrap();
+    let pad = connect(&mut app);
+    assert_eq!(app.world().resource::<OperatorInput>().gamepads, vec!["Test pad".to_string()]);
+    teach_at_knot(&mut app, 3);
+    let start = app.world().resource::<Teach>().xyz;
+    let knot3 = app.world().resource::<TaughtPath>().knots[3];
+    for i in 0..3 {
+        assert_relative_eq!(start[i], knot3[i], epsilon = 1e-9);
+    }
+    // Full left stick forward for 1 s at fine speed: 0.15 m straight out from the swing axis.
+    axis(&mut app, pad, GamepadAxis::LeftStickY, 1.0);
+    for _ in 0..20 {
+        app.update();
+    }
+    axis(&mut app, pad, GamepadAxis::LeftStickY, 0.0);
+    app.update();
+    let teach = app.world().resource::<Teach>().clone();
+    assert_eq!(teach.blocked, [false; 3]);
+    let moved = horizontal_reach(&teach.xyz) - horizontal_reach(&start);
+    assert_relative_eq!(moved, FINE_SPEED_M_S * 20.0 * FRAME_S, max_relative = 0.02);
+    assert_relative_eq!(teach.xyz[2], start[2], epsilon = 2e-3);
+    assert_relative_eq!(teach.xyz[1].atan2(teach.xyz[0]), start[1].atan2(start[0]), epsilon = 2e-3);
+    // The drawn machine is the jogged arm.
+    assert_eq!(app.world().resource::<MachinePose>().joints, teach.q);
+    // South captures it as a new last knot, exactly there, and the core's IK agrees.
+    let n = app.world().resource::<TaughtPath>().knots.len();
+    tap(&mut app, pad, GamepadButton::South);
+    let path = app.world().resource::<TaughtPath>();
+    assert_eq!(path.knots.len(), n + 1);
+    assert_eq!(path.knots[n], teach.xyz);
+    let q = machine.solve_knot(&teach.xyz, n).unwrap();
+    for j in 0..3 {
+        assert_relative_eq!(q[j], teach.q[j], epsilon = 1e-9);
+    }
+    // A second press at the same place is refused: too close to the knot just captured.
+    tap(&mut app, pad, GamepadButton::South);
+    assert_eq!(app.world().resource::<TaughtPath>().knots.len(), n + 1);
+    let refusal = app.world().resource::<EditOutcome>().refusal.clone().expect("refused");
+    assert!(refusal.reason.contains("mm from knot"), "{}", refusal.reason);
+    // East deletes the last knot again (and leaves nothing selected: the next capture appends).
+    tap(&mut app, pad, GamepadButton::East);
+    assert_eq!(app.world().resource::<TaughtPath>().knots.len(), n);
+    assert_eq!(app.world().resource::<TaughtPath>().selected, None);
+    // D-pad selects knot 0, and South re-captures it at the jogged point.
+    tap(&mut app, pad, GamepadButton::DPadRight);
+    assert_eq!(app.world().resource::<TaughtPath>().selected, Some(0));
+    tap(&mut app, pad, GamepadButton::South);
+    let path = app.world().resource::<TaughtPath>();
+    assert_eq!(path.knots.len(), n);
+    assert_eq!(path.knots[0], teach.xyz);
+}
+
+#[test]
+fn jogging_into_a_joint_limit_stops_at_the_limit_without_jumping() {
+    let mut app = app("limit");
+    let machine = Machine::bundled().unwrap();
+    let pad = connect(&mut app);
+    teach_at_knot(&mut app, 4);
+    // Straight up, trigger fully pressed, for 12 s.
+    axis(&mut app, pad, GamepadAxis::RightStickY, 1.0);
+    button(&mut app, pad, GamepadButton::RightTrigger2, 1.0);
+    let mut last = app.world().resource::<Teach>().xyz;
+    let mut still = 0;
+    for _ in 0..240 {
+        app.update();
+        let t = app.world().resource::<Teach>();
+        for j in 1..3 {
+            let lim = machine.kinematics.limits[j].unwrap();
+            assert!(t.q[j] >= lim.min && t.q[j] <= lim.max, "joint {j} left its limits: {}", t.q[j]);
+        }
+        let step = (0..3).map(|i| (t.xyz[i] - last[i]).powi(2)).sum::<f64>().sqrt();
+        // At most the fast jog speed (0.8 m/s) times the frame, give or take the curvature of
+        // the arc the linearised rates trace.
+        assert!(step <= 0.8 * FRAME_S * 1.01, "the end-effector jumped {step} m in one frame");
+        still = if step < 1e-9 { still + 1 } else { 0 };
+        last = t.xyz;
+    }
+    let t = app.world().resource::<Teach>().clone();
+    let boom = machine.kinematics.limits[1].unwrap();
+    assert_relative_eq!(t.q[1], boom.max, epsilon = 1e-9);
+    assert!(t.blocked[1]);
+    assert!(still > 20, "the arm came to rest against the limits");
+    assert!(t.status(&machine).unwrap().contains("boom at its upper limit"));
+    // Its position is still a knot the core accepts.
+    assert!(machine.solve_knot(&t.xyz, 0).is_ok());
+}
+
+#[test]
+fn unplugging_the_gamepad_mid_jog_stops_the_motion() {
+    let mut app = app("unplug");
+    let pad = connect(&mut app);
+    teach_at_knot(&mut app, 3);
+    axis(&mut app, pad, GamepadAxis::LeftStickX, 1.0);
+    for _ in 0..5 {
+        app.update();
+    }
+    let moving = app.world().resource::<Teach>().xyz;
+    app.update();
+    assert_ne!(app.world().resource::<Teach>().xyz, moving, "the jog was under way");
+    send(&mut app, GamepadConnectionEvent::new(pad, GamepadConnection::Disconnected));
+    let stopped = app.world().resource::<Teach>().xyz;
+    for _ in 0..10 {
+        app.update();
+    }
+    assert_eq!(app.world().resource::<Teach>().xyz, stopped);
+    assert!(app.world().resource::<OperatorInput>().gamepads.is_empty());
+    // Plugged in again (a new gamepad entity): it jogs again without a restart.
+    let pad = connect(&mut app);
+    axis(&mut app, pad, GamepadAxis::LeftStickX, -1.0);
+    for _ in 0..3 {
+        app.update();
+    }
+    assert_ne!(app.world().resource::<Teach>().xyz, stopped);
+}
+
+#[test]
+fn the_keyboard_does_what_the_gamepad_does() {
+    let mut app = app("keys");
+    teach_at_knot(&mut app, 3);
+    let start = app.world().resource::<Teach>().xyz;
+    key(&mut app, KeyCode::KeyW, Key::Character("w".into()), ButtonState::Pressed);
+    for _ in 0..20 {
+        app.update();
+    }
+    key(&mut app, KeyCode::KeyW, Key::Character("w".into()), ButtonState::Released);
+    app.update();
+    let teach = app.world().resource::<Teach>().clone();
+    assert_relative_eq!(horizontal_reach(&teach.xyz) - horizontal_reach(&start), FINE_SPEED_M_S * 20.0 * FRAME_S, max_relative = 0.02);
+    let n = app.world().resource::<TaughtPath>().knots.len();
+    key(&mut app, KeyCode::Enter, Key::Enter, ButtonState::Pressed);
+    app.update();
+    key(&mut app, KeyCode::Enter, Key::Enter, ButtonState::Released);
+    app.update();
+    let path = app.world().resource::<TaughtPath>();
+    assert_eq!(path.knots.len(), n + 1);
+    assert_eq!(path.knots[n], teach.xyz);
+}
+
+/// Teleop at knot 3 for one frame with these stick values and payload; the stick and boom
+/// velocities (rad/s) and the app, for more checks.
+fn teleop_once(payload_kg: f64, left: Vec2, right: Vec2) -> (App, [f64; 3]) {
+    let mut app = app("teleop");
+    let pad = connect(&mut app);
+    send(&mut app, PathEdit::SetPayload(payload_kg));
+    send(&mut app, PlaybackCommand::PoseAtKnot(3));
+    axis(&mut app, pad, GamepadAxis::LeftStickX, left.x);
+    axis(&mut app, pad, GamepadAxis::LeftStickY, left.y);
+    axis(&mut app, pad, GamepadAxis::RightStickY, right.y);
+    send(&mut app, SetMode(ControlMode::Teleop));
+    let qd = app.world().resource::<Teleop>().last.as_ref().expect("a teleop step").state.qd;
+    (app, qd)
+}
+
+#[test]
+fn in_teleop_swing_demand_slows_the_stick_and_payload_slows_the_boom() {
+    // ISO: left stick y = stick (forward = out), left x = swing; right y = boom (back = up).
+    let stick = |swing: f32| teleop_once(0.0, Vec2::new(swing, 1.0), Vec2::ZERO).1[2];
+    let (alone, half, full) = (stick(0.0), stick(-0.6), stick(-1.0));
+    assert!(alone > 0.0, "stick out moves θ3 up: {alone}");
+    assert!(alone > half && half > full, "more swing, slower stick: {alone} {half} {full}");
+    let boom = |kg: f64| teleop_once(kg, Vec2::ZERO, Vec2::new(0.0, -1.0)).1[1];
+    let (empty, loaded) = (boom(0.0), boom(3000.0));
+    assert!(empty > loaded && loaded > 0.0, "payload slows the boom: {empty} {loaded}");
+}
+
+#[test]
+fn teleop_velocities_and_gauges_are_the_cores_forward_solve() {
+    let machine = Machine::bundled().unwrap();
+    let (app, _) = teleop_once(500.0, Vec2::new(-1.0, 0.8), Vec2::new(0.0, -0.5));
+    let tp = app.world().resource::<Teleop>();
+    let step = tp.last.clone().unwrap();
+    // The same step computed by the core directly from the state before it.
+    let q0 = machine.solve_knot(&app.world().resource::<TaughtPath>().knots[3], 3).unwrap();
+    let chain = machine.chain_with_payload(500.0);
+    let mut st = TeleopState { q: q0, qd: [0.0; 3] };
+    // The sticks after their deadzone, through the ISO pattern: swing, boom, stick.
+    let dz = |v: f32| f64::from(deadzone(Vec2::new(v, 0.0), STICK_DEADZONE).x);
+    let spools = [1.0, dz(0.5), dz(0.8)];
+    let n = substeps(FRAME_S);
+    assert!(n >= 2, "a frame is split into steps");
+    let mut expected = None;
+    for _ in 0..n {
+        let s = teleop_step(&machine.hydraulics, &machine.kinematics, &chain, &st, spools, FRAME_S / n as f64);
+        st = s.state;
+        expected = Some(s);
+    }
+    let expected = expected.unwrap();
+    assert_eq!(step.spools, spools);
+    for j in 0..3 {
+        assert_relative_eq!(step.state.qd[j], expected.state.qd[j], epsilon = 1e-12);
+        assert_relative_eq!(step.state.q[j], expected.state.q[j], epsilon = 1e-12);
+    }
+    assert_eq!(app.world().resource::<MachinePose>().joints, step.state.q);
+    // The gauges show that step: pressures, pump flow, spools, k of the levers' demand.
+    let g = app.world().resource::<Gauges>().reading.clone().expect("live gauges");
+    assert!(g.live);
+    let h = &g.sample.hydraulics;
+    assert_eq!(h.p1, step.circuit.p1);
+    assert_eq!(h.p2, step.circuit.p2);
+    assert_eq!(h.q_available, step.circuit.q_pump);
+    assert_eq!(g.sample.q_desired, step.q_alone);
+    assert_eq!((h.k1, h.k2, h.k), step.k_factors());
+    assert_eq!(g.payload_kg, 500.0);
+    for j in 0..3 {
+        assert_eq!(h.valves[j].spool, step.spools[j].abs());
+    }
+}
+
+#[test]
+fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
+    let mut app = app("record");
+    let machine = Machine::bundled().unwrap();
+    // A swing-only path of 0.6 rad: drive it with full swing.
+    let q0 = [0.0, 0.1, -1.4];
+    let q1 = [0.6, 0.1, -1.4];
+    let preset = Preset { name: None, description: None, payload_kg: 0.0, knots: Knots::Joint(vec![q0, q1]) };
+    send(&mut app, PathEdit::Load(preset));
+    send(&mut app, PlanCommand::Start);
+    let mut frames = 0;
+    while !matches!(app.world().resource::<Planner>().status, PlanStatus::Finished { .. }) {
+        frames += 1;
+        assert!(frames < 4000, "planning did not finish");
+        std::thread::sleep(Duration::from_millis(5));
+        app.update();
+    }
+    let optimum = app.world().resource::<ActivePlan>().plan.as_ref().unwrap().duration();
+    let pad = connect(&mut app);
+    send(&mut app, SetMode(ControlMode::Teleop));
+    send(&mut app, TeleopCommand::ToggleRecording);
+    assert!(matches!(app.world().resource::<Teleop>().recording, Recording::Armed { .. }));
+    let start = app.world().resource::<Teleop>().state.q;
+    for j in 0..3 {
+        assert_relative_eq!(start[j], q0[j], epsilon = 1e-9);
+    }
+    // Full swing left (θ1 rising): stick left.
+    axis(&mut app, pad, GamepadAxis::LeftStickX, -1.0);
+    let mut frames = 0;
+    while !matches!(app.world().resource::<Teleop>().recording, Recording::Done { .. }) {
+        frames += 1;
+        assert!(frames < 400, "the run never arrived");
+        app.update();
+    }
+    let Recording::Done { operator_s, optimum_s } = app.world().resource::<Teleop>().recording.clone() else { unreachable!() };
+    assert_eq!(optimum_s, Some(optimum));
+    // The clock ran from the first move to arrival within the tolerance: frames × frame time.
+    assert_relative_eq!(operator_s, f64::from(frames - 1) * FRAME_S, epsilon = FRAME_S + 1e-9);
+    let end = machine.forward(&app.world().resource::<Teleop>().state.q);
+    let target = machine.forward(&q1);
+    let d = (0..3).map(|i| (end[i] - target[i]).powi(2)).sum::<f64>().sqrt();
+    assert!(d <= hydroplan::app::teleop::ARRIVE_TOLERANCE_M);
+}
