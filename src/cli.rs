@@ -30,6 +30,10 @@ pub struct Cli {
     /// Control mode to open in: mouse, teach (jog and capture) or teleop (drive the valves).
     #[arg(long, value_enum, default_value_t = ModeArg::Mouse)]
     mode: ModeArg,
+    /// Teleop's mouse levers at start: swing,boom,stick, each −1 … 1 (positive = swing left,
+    /// boom up, stick out), e.g. `--mode teleop --levers 1,0,1` to show the stick starved.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    levers: Option<Vec<f64>>,
 }
 
 /// `--mode` values.
@@ -121,7 +125,12 @@ fn run(cli: Cli) -> Result<()> {
                 ModeArg::Teach => ControlMode::Teach,
                 ModeArg::Teleop => ControlMode::Teleop,
             };
-            run_gui(GuiOptions { preset: cli.preset, screenshot: cli.screenshot, at: cli.at, mode })
+            let levers = match cli.levers.as_deref() {
+                None => [0.0; 3],
+                Some(&[s, b, t]) if [s, b, t].iter().all(|v| v.is_finite() && v.abs() <= 1.0) => [s, b, t],
+                Some(v) => bail!("--levers needs three numbers from -1 to 1 (swing,boom,stick), got {v:?}"),
+            };
+            run_gui(GuiOptions { preset: cli.preset, screenshot: cli.screenshot, at: cli.at, mode, levers })
         }
         Some(Command::Plan(a)) => plan_cmd(&a),
         Some(Command::Study(Study::Knots(a))) => study_knots(&a),

@@ -116,3 +116,17 @@ fn bad_input_gives_one_clear_line_and_exit_code_1() {
     fails_with(&["plan", p, "--payload", "nan"], "not a finite number");
     fails_with(&["plan", p, "--knots", "1"], "at least 2 knots");
 }
+
+#[test]
+fn bad_app_options_are_refused_before_a_window_opens() {
+    for (args, needle) in [
+        (vec!["--levers", "2,0,0"], "--levers needs three numbers from -1 to 1"),
+        (vec!["--levers", "0.5,0"], "--levers needs three numbers from -1 to 1"),
+        (vec!["--mode", "fly"], "invalid value 'fly'"),
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(if args[0] == "--mode" { 2 } else { 1 }), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

@@ -240,6 +240,18 @@ fn teleop_once(payload_kg: f64, left: Vec2, right: Vec2) -> (App, [f64; 3]) {
 }
 
 #[test]
+fn the_panels_mouse_levers_drive_like_the_sticks() {
+    let (_, by_stick) = teleop_once(0.0, Vec2::new(0.0, 1.0), Vec2::ZERO);
+    let mut app = app("levers");
+    send(&mut app, PlaybackCommand::PoseAtKnot(3));
+    send(&mut app, TeleopCommand::SetPanelLevers([0.0, 0.0, 1.0]));
+    send(&mut app, SetMode(ControlMode::Teleop));
+    let by_mouse = app.world().resource::<Teleop>().last.as_ref().unwrap().state.qd;
+    assert_eq!(by_mouse, by_stick);
+    assert!(by_mouse[2] > 0.0);
+}
+
+#[test]
 fn in_teleop_swing_demand_slows_the_stick_and_payload_slows_the_boom() {
     // ISO: left stick y = stick (forward = out), left x = swing; right y = boom (back = up).
     let stick = |swing: f32| teleop_once(0.0, Vec2::new(swing, 1.0), Vec2::ZERO).1[2];
@@ -336,4 +348,25 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
     let target = machine.forward(&q1);
     let d = (0..3).map(|i| (end[i] - target[i]).powi(2)).sum::<f64>().sqrt();
     assert!(d <= hydroplan::app::teleop::ARRIVE_TOLERANCE_M);
+}
+
+#[test]
+fn opening_in_teach_or_teleop_starts_from_a_valid_pose() {
+    let machine = Machine::bundled().unwrap();
+    for mode in [ControlMode::Teach, ControlMode::Teleop] {
+        let dir = std::env::temp_dir().join(format!("hydroplan-pad-open-{}-{mode:?}", std::process::id()));
+        let mut app = App::new();
+        app.add_plugins((MinimalPlugins, InputPlugin)).add_plugins(LogicPlugin { preset: Some(preset_path()), state_dir: Some(dir), plan_at_start: false });
+        app.insert_resource(mode);
+        app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(FRAME_S)));
+        app.update();
+        app.update();
+        let first = machine.solve_knot(&app.world().resource::<TaughtPath>().knots[0], 0).unwrap();
+        let q = match mode {
+            ControlMode::Teach => app.world().resource::<Teach>().q,
+            _ => app.world().resource::<Teleop>().state.q,
+        };
+        assert_eq!(q, first, "{mode:?} starts at the first knot, not at an out-of-limit default");
+        assert_eq!(app.world().resource::<MachinePose>().joints, first);
+    }
 }

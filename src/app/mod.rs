@@ -47,6 +47,8 @@ pub struct GuiOptions {
     pub at: Option<f64>,
     /// Control mode at start.
     pub mode: controller::ControlMode,
+    /// Teleop's mouse levers at start (swing, boom, stick; −1 … 1).
+    pub levers: [f64; 3],
 }
 
 /// The order of one frame: input → edits → planning → playback → gauges → drawing.
@@ -212,6 +214,7 @@ pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
     );
     app.add_plugins(LogicPlugin { preset: opts.preset.clone(), state_dir: None, plan_at_start: true });
     app.insert_resource(opts.mode);
+    app.world_mut().write_message(teleop::TeleopCommand::SetPanelLevers(opts.levers));
     app.add_plugins((scene::plugin, camera::plugin, input::plugin, picking::plugin, ui::plugin, frame_time::plugin, screenshot::plugin_seek));
     if let Some(path) = opts.screenshot.clone() {
         app.add_plugins(screenshot::ScreenshotPlugin { path, at: opts.at.unwrap_or(0.0) });

@@ -70,6 +70,18 @@ pub struct MachinePose {
     pub source: PoseSource,
 }
 
+/// A pose to start jogging or driving from: the drawn one if it is within the joint limits,
+/// else the path's first valid knot, else the middle of every joint's range.
+pub fn start_pose(machine: &hydroplan_core::Machine, pose: &MachinePose, path: &TaughtPath) -> Joints {
+    if machine.kinematics.check_limits(&pose.joints, 0).is_ok() {
+        return pose.joints;
+    }
+    if let Some(q) = path.joints.iter().find_map(|q| q.as_ref().ok()) {
+        return *q;
+    }
+    std::array::from_fn(|j| machine.kinematics.limits[j].map_or(0.0, |l| 0.5 * (l.min + l.max)))
+}
+
 pub(super) fn plugin(app: &mut App) {
     app.add_message::<PlaybackCommand>()
         .init_resource::<Playback>()

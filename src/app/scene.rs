@@ -70,7 +70,43 @@ pub(super) fn plugin(app: &mut App) {
     app.insert_resource(ClearColor(Color::srgb(0.62, 0.72, 0.82)))
         .insert_resource(GlobalAmbientLight { color: Color::WHITE, brightness: 350.0, affects_lightmapped_meshes: true })
         .add_systems(Startup, spawn_scene)
-        .add_systems(Update, (pose_links, pose_cylinders, sync_knots, draw_gizmos).in_set(AppSystems::Draw));
+        .add_systems(Update, (pose_links, pose_cylinders, sync_knots, draw_gizmos).in_set(AppSystems::Draw))
+        .add_systems(Update, software_renderer_settings);
+}
+
+/// On a software renderer (Mesa's lavapipe under Xvfb, a VM without a GPU) multisampling and
+/// shadow maps cost most of the frame (measured here: 386 ms → 212 ms median at 1280×800), so
+/// they are switched off there, on every camera (the 3D view and egui's share one target and
+/// must agree); a real GPU keeps both.
+fn software_renderer_settings(
+    mut commands: Commands,
+    info: Option<Res<bevy::render::renderer::RenderAdapterInfo>>,
+    cams: Query<(Entity, Option<&Msaa>), With<Camera>>,
+    mut lights: Query<&mut DirectionalLight>,
+    mut software: Local<Option<bool>>,
+) {
+    let Some(info) = info else { return };
+    // wgpu's DeviceType is not re-exported by Bevy; its Debug name is stable ("Cpu").
+    let is_software = *software.get_or_insert_with(|| {
+        let cpu = format!("{:?}", info.device_type) == "Cpu";
+        if cpu {
+            info!("software renderer ({}): multisampling and shadows off for speed", info.name);
+        }
+        cpu
+    });
+    if !is_software {
+        return;
+    }
+    for (cam, msaa) in &cams {
+        if msaa != Some(&Msaa::Off) {
+            commands.entity(cam).insert(Msaa::Off);
+        }
+    }
+    for mut l in &mut lights {
+        if l.shadow_maps_enabled {
+            l.shadow_maps_enabled = false;
+        }
+    }
 }
 
 fn srgba(rgba: &[f64; 4]) -> Color {

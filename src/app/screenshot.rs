@@ -1,5 +1,5 @@
-//! `--screenshot FILE [--at SECONDS]`: wait for the plan, show playback time `at`, let the
-//! renderer settle, save the window as a PNG and exit.
+//! `--screenshot FILE [--at SECONDS]`: wait for the plan, show playback time `at` (in mouse mode;
+//! teach and teleop are drawn live), let the renderer settle, save the window as a PNG and exit.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -8,6 +8,7 @@ use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 
 use super::AppSystems;
+use super::controller::ControlMode;
 use super::planning::{PlanStatus, Planner};
 use super::playback::PlaybackCommand;
 
@@ -62,8 +63,17 @@ fn seek_after_plan(mut commands: Commands, seek: Option<Res<SeekAfterPlan>>, pla
     }
 }
 
-fn drive(mut commands: Commands, mut job: ResMut<Job>, planner: Res<Planner>, mut play: MessageWriter<PlaybackCommand>, mut exit: MessageWriter<AppExit>) {
+fn drive(
+    mut commands: Commands,
+    mut job: ResMut<Job>,
+    planner: Res<Planner>,
+    mode: Res<ControlMode>,
+    mut play: MessageWriter<PlaybackCommand>,
+    mut exit: MessageWriter<AppExit>,
+) {
     job.frames += 1;
+    // In teach and teleop the machine is drawn live, not at a playback time.
+    let seek = *mode == ControlMode::Mouse;
     match job.phase {
         Phase::WaitPlan => {
             let done = !planner.is_running() && job.frames > 2;
@@ -71,15 +81,19 @@ fn drive(mut commands: Commands, mut job: ResMut<Job>, planner: Res<Planner>, mu
                 if let PlanStatus::Failed(e) = &planner.status {
                     warn!("planning failed, the screenshot shows the error: {e}");
                 }
-                play.write(PlaybackCommand::Seek(job.at));
-                play.write(PlaybackCommand::Pause);
+                if seek {
+                    play.write(PlaybackCommand::Seek(job.at));
+                    play.write(PlaybackCommand::Pause);
+                }
                 job.phase = Phase::Settle(0);
             }
         }
         Phase::Settle(n) => {
             // Keep the time pinned: a new plan starts playing from 0.
-            play.write(PlaybackCommand::Seek(job.at));
-            play.write(PlaybackCommand::Pause);
+            if seek {
+                play.write(PlaybackCommand::Seek(job.at));
+                play.write(PlaybackCommand::Pause);
+            }
             if n >= SETTLE_FRAMES && job.frames >= MIN_FRAMES {
                 let path = job.path.clone();
                 let error = job.error.clone();

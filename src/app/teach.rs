@@ -12,7 +12,7 @@ use hydroplan_core::{JOINT_NAMES, Joints};
 use super::controller::{ControlMode, ControllerRead, OperatorInput, Press};
 use super::knots::{PathEdit, TaughtPath};
 use super::planning::PlanCommand;
-use super::playback::{MachinePose, PlaybackCommand, PoseSource};
+use super::playback::{MachinePose, PlaybackCommand, PoseSource, start_pose};
 use super::{AppSystems, MachineRes};
 
 /// Jog speed of the end-effector with the trigger released (m/s): centimetre placement.
@@ -86,7 +86,7 @@ fn teach(
     }
     if !state.started {
         // Pick up the arm where it is drawn: no jump.
-        let q = pose.joints;
+        let q = start_pose(&machine, &pose, &path);
         *state = Teach { q, xyz: machine.forward(&q), blocked: [false; 3], started: true };
         pose.source = PoseSource::Live;
     }

@@ -10,7 +10,7 @@ use hydroplan_core::teleop::{TeleopState, TeleopStep, teleop_step};
 use super::controller::{ControlMode, ControllerRead, OperatorInput, Press};
 use super::knots::TaughtPath;
 use super::planning::ActivePlan;
-use super::playback::{MachinePose, PoseSource};
+use super::playback::{MachinePose, PoseSource, start_pose};
 use super::{AppSystems, MachineRes, Notices};
 
 /// A recorded run has arrived when the end-effector is this close to the last knot (m): about
@@ -86,6 +86,9 @@ pub enum Recording {
 pub enum TeleopCommand {
     /// Use this lever pattern.
     SetPattern(LeverPattern),
+    /// The panel's lever sliders (swing, boom, stick; −1 … 1), added to the sticks: a trainer
+    /// without a gamepad drives with the mouse.
+    SetPanelLevers([f64; 3]),
     /// Start recording (the machine goes to the first knot), or stop the run in progress.
     ToggleRecording,
 }
@@ -101,6 +104,8 @@ pub struct Teleop {
     pub last: Option<TeleopStep>,
     /// Lever pattern.
     pub pattern: LeverPattern,
+    /// The panel's lever sliders (swing, boom, stick; −1 … 1), added to the sticks' commands.
+    pub panel_levers: [f64; 3],
     /// Operator-versus-optimum run.
     pub recording: Recording,
     /// Whether `state` has been taken from the drawn pose since teleop was entered.
@@ -131,6 +136,7 @@ fn commands(
     for c in cmds.read() {
         match c {
             TeleopCommand::SetPattern(p) => teleop.pattern = *p,
+            TeleopCommand::SetPanelLevers(l) => teleop.panel_levers = l.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 }),
             TeleopCommand::ToggleRecording => toggle = !toggle,
         }
     }
@@ -187,14 +193,15 @@ fn drive(
         return;
     }
     if !teleop.started {
-        teleop.state = TeleopState { q: pose.joints, qd: [0.0; 3] };
+        teleop.state = TeleopState { q: start_pose(&machine, &pose, &path), qd: [0.0; 3] };
         teleop.started = true;
     }
     if chain.as_ref().is_none_or(|(kg, _)| *kg != path.payload_kg) {
         *chain = Some((path.payload_kg, machine.chain_with_payload(path.payload_kg)));
     }
     let Some((_, chain)) = chain.as_ref() else { return };
-    let spools = teleop.pattern.spools(&input);
+    let sticks = teleop.pattern.spools(&input);
+    let spools: [f64; 3] = std::array::from_fn(|j| (sticks[j] + teleop.panel_levers[j]).clamp(-1.0, 1.0));
     let frame = time.delta_secs_f64().min(MAX_FRAME_S);
     let steps = substeps(frame);
     let dt = frame / steps as f64;
@@ -213,7 +220,7 @@ fn drive(
     let xyz = machine.forward(&teleop.state.q);
     let t = teleop.t;
     match teleop.recording.clone() {
-        Recording::Armed { target } if input.moving() => teleop.recording = Recording::Running { start_t: t, target },
+        Recording::Armed { target } if spools.iter().any(|s| *s != 0.0) => teleop.recording = Recording::Running { start_t: t, target },
         Recording::Running { start_t, target } => {
             let d = (0..3).map(|i| (xyz[i] - target[i]).powi(2)).sum::<f64>().sqrt();
             if d <= ARRIVE_TOLERANCE_M {

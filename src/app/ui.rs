@@ -306,7 +306,7 @@ fn teach_ui(ui: &mut egui::Ui, view: &View) {
         ui.colored_label(WARN, s);
     }
     let target = match view.path.selected {
-        Some(k) => format!("Capture re-captures knot {k} (D-pad down: append instead)"),
+        Some(k) => format!("Capture re-captures knot {k} (D-pad down or \\: append instead)"),
         None => format!("Capture appends knot {}", view.path.knots.len()),
     };
     ui.label(RichText::new(target).strong());
@@ -316,11 +316,11 @@ fn teach_ui(ui: &mut egui::Ui, view: &View) {
         &[
             ("jog forward/back, left/right", "left stick", "W A S D"),
             ("jog up/down", "right stick ↕", "↑ ↓"),
-            ("fine → fast", "right trigger", "Shift"),
+            ("fine to fast", "right trigger", "Shift"),
             ("capture knot", "South (A)", "Enter"),
             ("delete last knot", "East (B)", "Backspace"),
             ("select previous/next", "D-pad ◀ ▶", "[ ]"),
-            ("select none", "D-pad ▼", "\\"),
+            ("select none", "D-pad down", "\\"),
             ("plan / play", "Start / Select", "P / Space"),
             ("teleop", "West (X)", "F3"),
         ],
@@ -338,15 +338,36 @@ fn teleop_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
         }
     });
     ui.label(RichText::new(tp.pattern.label()).small());
+    // Mouse levers, for a trainer without a gamepad; they add to the sticks.
+    let mut levers = tp.panel_levers;
+    ui.horizontal(|ui| {
+        for (j, l) in levers.iter_mut().enumerate() {
+            ui.label(RichText::new(JOINTS[j]).small().color(joint_color(j)));
+            ui.add(egui::DragValue::new(l).speed(0.02).range(-1.0..=1.0).fixed_decimals(2));
+        }
+        if ui.small_button("centre").clicked() {
+            levers = [0.0; 3];
+        }
+    })
+    .response
+    .on_hover_text("mouse levers, −1 … 1, positive towards larger angles (swing left, boom up, stick out); added to the sticks");
+    if levers != tp.panel_levers {
+        out.teleop.write(TeleopCommand::SetPanelLevers(levers));
+    }
     if let Some(step) = &tp.last {
         ui.label(RichText::new("Joint speed: delivered / lever alone (deg/s)").strong());
         for j in 0..3 {
             let (got, alone) = (step.state.qd[j], step.alone[j]);
-            let share = if alone.abs() > 1e-9 { (got / alone).clamp(0.0, 1.0) } else { 1.0 };
+            let neutral = alone.abs() < 1e-9;
+            let share = if neutral { 0.0 } else { (got / alone).clamp(0.0, 1.0) };
             ui.horizontal(|ui| {
                 ui.label(RichText::new(format!("{:<5}", JOINTS[j])).monospace().color(joint_color(j)));
-                let text = format!("{:+.1} / {:+.1}  lever {:+.0} %", deg(got), deg(alone), step.spools[j] * 100.0);
-                let bar = egui::ProgressBar::new(share as f32).fill(if share < 0.999 { BAD } else { joint_color(j) }).text(text).desired_width(240.0);
+                let text = if neutral {
+                    "lever neutral".to_string()
+                } else {
+                    format!("{:+.1} / {:+.1}  lever {:+.0} %", deg(got), deg(alone), step.spools[j] * 100.0)
+                };
+                let bar = egui::ProgressBar::new(share as f32).fill(if !neutral && share < 0.999 { BAD } else { joint_color(j) }).text(text).desired_width(240.0);
                 ui.add(bar).on_hover_text("the bar is the share of its lever's own speed the joint gets: below full, the pumps or the swing's priority hold it back");
             });
         }
@@ -360,7 +381,7 @@ fn teleop_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
     };
     ui.horizontal(|ui| {
         let running = matches!(tp.recording, Recording::Armed { .. } | Recording::Running { .. });
-        if ui.button(if running { "■ Stop" } else { "● Record" }).clicked() {
+        if ui.button(if running { "Stop" } else { "Record" }).clicked() {
             out.teleop.write(TeleopCommand::ToggleRecording);
         }
         ui.label(rec);
