@@ -15,6 +15,13 @@ pub const JOG_DAMPING_M: f64 = 0.02;
 /// Largest joint step of one jog sub-step (rad), so a long frame never jumps.
 const MAX_SUBSTEP_RAD: f64 = 0.01;
 
+/// Within this angle of a limit (rad, 3°) a joint driven towards it slows the whole jog in
+/// proportion to what is left, down to [`JOG_CREEP`] of the speed, so the arm eases onto the
+/// limit instead of hitting it at full speed.
+pub const JOG_SLOW_ZONE_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
+/// Fraction of the jog speed kept at the very limit, so the limit is reached in finite time.
+const JOG_CREEP: f64 = 0.2;
+
 /// One resolved-rate jog: where the arm went and which joints a limit stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JogStep {
@@ -44,9 +51,9 @@ fn resolved_rates(kin: &Kinematics, q: &Joints, v: &[f64; 3], free: [bool; 3]) -
 
 /// Resolved-rate jog of the end-effector at velocity `v` (m/s, base frame) for `dt` s from `q`:
 /// joint rates from the inverse of the Jacobian of eq. (A.2), scaled so no joint exceeds
-/// `max_rate` (rad/s), integrated in small sub-steps; a joint that reaches its limit is held
-/// there and the others carry on as well as they can, so the arm slows and stops at limits and
-/// never leaves the workspace.
+/// `max_rate` (rad/s), integrated in small sub-steps; within [`JOG_SLOW_ZONE_RAD`] of a limit
+/// the jog slows, a joint that reaches its limit is held there and the others carry on as well
+/// as they can, so the arm slows and stops at limits and never leaves the workspace.
 pub fn jog(kin: &Kinematics, q: &Joints, v: [f64; 3], dt: f64, max_rate: [f64; 3]) -> JogStep {
     let mut q = *q;
     let mut blocked = [false; 3];
@@ -78,7 +85,15 @@ pub fn jog(kin: &Kinematics, q: &Joints, v: [f64; 3], dt: f64, max_rate: [f64; 3
         }
         // No joint faster than its rate limit.
         let over = (0..3).map(|j| qd[j].abs() / max_rate[j].max(1e-9)).fold(1.0, f64::max);
-        qd = qd.map(|r| r / over);
+        // Ease onto a limit a joint is approaching.
+        let ease = (0..3)
+            .filter_map(|j| {
+                let lim = kin.limits[j]?;
+                let left = if qd[j] > 0.0 { lim.max - q[j] } else if qd[j] < 0.0 { q[j] - lim.min } else { return None };
+                Some((left / JOG_SLOW_ZONE_RAD).clamp(JOG_CREEP, 1.0))
+            })
+            .fold(1.0, f64::min);
+        qd = qd.map(|r| r * ease / over);
         let fastest = qd.iter().map(|r| r.abs()).fold(0.0, f64::max);
         if fastest < 1e-12 {
             break;
@@ -222,7 +237,7 @@ mod tests {
         let lim = m.kinematics.limits[1].unwrap();
         // Straight up for a long time: the boom reaches its upper limit and stays there.
         let mut q = [0.0, 0.3, -1.0];
-        for _ in 0..200 {
+        for _ in 0..400 {
             let s = jog(&m.kinematics, &q, [0.0, 0.0, 0.5], 0.05, RATES);
             for j in 1..3 {
                 let l = m.kinematics.limits[j].unwrap();
@@ -233,6 +248,24 @@ mod tests {
         assert_relative_eq!(q[1], lim.max, epsilon = 1e-12);
         let s = jog(&m.kinematics, &q, [0.0, 0.0, 0.5], 0.05, RATES);
         assert!(s.blocked[1]);
+    }
+
+    #[test]
+    fn jog_slows_down_in_the_last_degrees_before_a_limit() {
+        let m = Machine::bundled().unwrap();
+        let lim = m.kinematics.limits[1].unwrap();
+        // Boom 20° below its upper limit, jogging up: steps shrink inside the last 3°.
+        let mut q = [0.0, lim.max - 20f64.to_radians(), -1.0];
+        let mut steps = Vec::new();
+        for _ in 0..1500 {
+            let s = jog(&m.kinematics, &q, [0.0, 0.0, 0.3], 0.02, RATES);
+            steps.push(((s.q[1] - q[1]).abs(), lim.max - s.q[1]));
+            q = s.q;
+        }
+        let far = steps.iter().find(|(_, left)| *left > 10f64.to_radians()).unwrap().0;
+        let near = steps.iter().find(|(_, left)| *left < 1f64.to_radians()).unwrap().0;
+        assert!(near < 0.5 * far, "near the limit {near} rad/step, far from it {far}");
+        assert_relative_eq!(q[1], lim.max, epsilon = 1e-12);
     }
 
     #[test]
