@@ -224,8 +224,8 @@ fn the_keyboard_does_what_the_gamepad_does() {
     assert_eq!(path.knots[n], teach.xyz);
 }
 
-/// Teleop at knot 3 for one frame with these stick values and payload; the stick and boom
-/// velocities (rad/s) and the app, for more checks.
+/// Teleop at knot 3 for one frame with these stick values and payload; the steady-state joint
+/// velocities the valves deliver (rad/s) and the app, for more checks.
 fn teleop_once(payload_kg: f64, left: Vec2, right: Vec2) -> (App, [f64; 3]) {
     let mut app = app("teleop");
     let pad = connect(&mut app);
@@ -235,7 +235,7 @@ fn teleop_once(payload_kg: f64, left: Vec2, right: Vec2) -> (App, [f64; 3]) {
     axis(&mut app, pad, GamepadAxis::LeftStickY, left.y);
     axis(&mut app, pad, GamepadAxis::RightStickY, right.y);
     send(&mut app, SetMode(ControlMode::Teleop));
-    let qd = app.world().resource::<Teleop>().last.as_ref().expect("a teleop step").state.qd;
+    let qd = app.world().resource::<Teleop>().last.as_ref().expect("a teleop step").circuit.joint_velocity;
     (app, qd)
 }
 
@@ -332,18 +332,21 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
     for j in 0..3 {
         assert_relative_eq!(start[j], q0[j], epsilon = 1e-9);
     }
-    // Full swing left (θ1 rising): stick left.
-    axis(&mut app, pad, GamepadAxis::LeftStickX, -1.0);
+    // An operator easing in: swing lever proportional to what is left (θ1 rising = stick left).
     let mut frames = 0;
     while !matches!(app.world().resource::<Teleop>().recording, Recording::Done { .. }) {
         frames += 1;
-        assert!(frames < 400, "the run never arrived");
+        assert!(frames < 600, "the run never arrived: {:?} {:?}", app.world().resource::<Teleop>().state, app.world().resource::<Teleop>().recording);
+        let left = q1[0] - app.world().resource::<Teleop>().state.q[0];
+        axis(&mut app, pad, GamepadAxis::LeftStickX, (-10.0 * left).clamp(-1.0, 1.0) as f32);
         app.update();
     }
     let Recording::Done { operator_s, optimum_s } = app.world().resource::<Teleop>().recording.clone() else { unreachable!() };
+    eprintln!("swing-only run of 0.6 rad: operator {operator_s:.2} s, planned optimum {optimum:.2} s");
     assert_eq!(optimum_s, Some(optimum));
-    // The clock ran from the first move to arrival within the tolerance: frames × frame time.
+    // The clock ran from the first move to the stop within the tolerance: frames × frame time.
     assert_relative_eq!(operator_s, f64::from(frames - 1) * FRAME_S, epsilon = FRAME_S + 1e-9);
+    assert!(app.world().resource::<Teleop>().state.qd.iter().all(|v| v.abs() < hydroplan::app::teleop::REST_SPEED_RAD_S));
     let end = machine.forward(&app.world().resource::<Teleop>().state.q);
     let target = machine.forward(&q1);
     let d = (0..3).map(|i| (end[i] - target[i]).powi(2)).sum::<f64>().sqrt();

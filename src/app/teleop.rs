@@ -1,8 +1,9 @@
 //! Teleop mode: the sticks are the valve levers (ISO or SAE pattern) and the machine moves with
-//! the velocities the core's forward steady-state solve delivers for those spools
-//! ([`teleop_step`]: pump limit, swing-over-stick priority, payload), so full swing plus full
-//! stick shows the stick slowing (Fig. 3.17). North records a run from the path's first knot to
-//! its last and compares its time with the planned optimum ("operator vs optimum").
+//! the velocities the core's forward steady-state solve delivers for those spools, reached at
+//! the accelerations the relief-limited actuators allow ([`teleop_step`]: pump limit,
+//! swing-over-stick priority, payload, inertia), so full swing plus full stick shows the stick
+//! slowing (Fig. 3.17). North records a run from the path's first knot until the machine stops
+//! at its last and compares its time with the planned optimum ("operator vs optimum").
 
 use bevy::prelude::*;
 use hydroplan_core::teleop::{TeleopState, TeleopStep, teleop_step};
@@ -14,8 +15,11 @@ use super::playback::{MachinePose, PoseSource, start_pose};
 use super::{AppSystems, MachineRes, Notices};
 
 /// A recorded run has arrived when the end-effector is this close to the last knot (m): about
-/// a grapple's opening, where an operator would start to close it.
+/// a grapple's opening, where an operator would start to close it...
 pub const ARRIVE_TOLERANCE_M: f64 = 0.25;
+/// ... and every joint has come to rest, slower than this (rad/s, 0.5°/s), as the planned
+/// rest-to-rest motion does.
+pub const REST_SPEED_RAD_S: f64 = 0.5 * std::f64::consts::PI / 180.0;
 /// Longest teleop integration step (s); longer frames are split so a slow frame never jumps.
 const MAX_STEP_S: f64 = 0.02;
 /// Longest frame integrated at all (s): after a stall the machine does not leap.
@@ -65,7 +69,7 @@ pub enum Recording {
         /// The last knot (m).
         target: [f64; 3],
     },
-    /// The clock runs until the end-effector reaches the last knot.
+    /// The clock runs until the machine stops at the last knot.
     Running {
         /// Teleop clock at the start (s).
         start_t: f64,
@@ -223,7 +227,8 @@ fn drive(
         Recording::Armed { target } if spools.iter().any(|s| *s != 0.0) => teleop.recording = Recording::Running { start_t: t, target },
         Recording::Running { start_t, target } => {
             let d = (0..3).map(|i| (xyz[i] - target[i]).powi(2)).sum::<f64>().sqrt();
-            if d <= ARRIVE_TOLERANCE_M {
+            let at_rest = teleop.state.qd.iter().all(|v| v.abs() < REST_SPEED_RAD_S);
+            if d <= ARRIVE_TOLERANCE_M && at_rest {
                 let operator_s = t - start_t;
                 let optimum_s = active.plan.as_ref().filter(|_| !active.is_stale(&path)).map(|p| p.duration());
                 notices.push(match optimum_s {

@@ -375,7 +375,7 @@ fn teleop_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
     let rec = match &tp.recording {
         Recording::Off => "Record: drive from the first knot to the last, timed".to_string(),
         Recording::Armed { .. } => "Recording armed at knot 0: move a lever to start the clock".to_string(),
-        Recording::Running { start_t, .. } => format!("Recording: {:.1} s (arrive within {:.0} mm of the last knot)", tp.t - start_t, ARRIVE_TOLERANCE_M * 1e3),
+        Recording::Running { start_t, .. } => format!("Recording: {:.1} s (stop within {:.0} mm of the last knot)", tp.t - start_t, ARRIVE_TOLERANCE_M * 1e3),
         Recording::Done { operator_s, optimum_s: Some(o) } => format!("Operator {operator_s:.2} s vs optimum {o:.2} s ({:+.0} %)", (operator_s / o - 1.0) * 100.0),
         Recording::Done { operator_s, optimum_s: None } => format!("Operator {operator_s:.2} s (plan this path to compare)"),
     };

@@ -160,11 +160,27 @@ impl TeleopStep {
     }
 }
 
+/// The torque range each actuator can apply at θ (N m), from its relief pressure: swing
+/// ±(P_relief,swing − P_tank) D_m n (eqs. 2.19–2.20), cylinders F·J with F from the main relief
+/// on the cap side (extending) or the rod side (retracting), eqs. (2.3) and (2.8).
+pub fn torque_range(hyd: &Hydraulics, q: &Joints) -> [(f64, f64); 3] {
+    let sw = &hyd.swing;
+    let t_sw = (sw.relief - hyd.p_tank) * sw.displacement * sw.gear_ratio;
+    let cyl = |c: &crate::actuator::Cylinder, theta: f64| {
+        let j = c.jacobian(theta);
+        let extend = (hyd.main_relief * c.area_cap - hyd.p_tank * c.area_rod) * j;
+        let retract = -(hyd.main_relief * c.area_rod - hyd.p_tank * c.area_cap) * j;
+        (extend.min(retract), extend.max(retract))
+    };
+    [(-t_sw, t_sw), cyl(&hyd.boom, q[1]), cyl(&hyd.stick, q[2])]
+}
+
 /// Drives the machine for `dt` s with spool commands `spools` (−1 … 1, swing, boom, stick;
-/// positive moves a joint towards larger θ): loads from the chain's inverse dynamics at the
-/// present velocity with θ̈ = 0, velocities from the forward steady-state solve (pump limit,
-/// swing-over-stick priority, payload in `chain`), then θ += θ̇ dt with each joint held at its
-/// limits.
+/// positive moves a joint towards larger θ). The valves' steady-state velocities come from the
+/// forward solve (pump limit, swing-over-stick priority, payload in `chain`) against the loads
+/// C(θ, θ̇) + G(θ) of eq. (2.1); each joint's velocity approaches its steady-state one no faster
+/// than the relief-limited actuator torque ([`torque_range`]) can accelerate the link inertia
+/// M_jj(θ); then θ += θ̇ dt, each joint held at its limits.
 pub fn teleop_step(hyd: &Hydraulics, kin: &Kinematics, chain: &Chain, state: &TeleopState, spools: [f64; 3], dt: f64) -> TeleopStep {
     let q = state.q;
     let mut spools = spools.map(|s| if s.is_finite() { s.clamp(-1.0, 1.0) } else { 0.0 });
@@ -188,17 +204,27 @@ pub fn teleop_step(hyd: &Hydraulics, kin: &Kinematics, chain: &Chain, state: &Te
             q_alone[j] = f.q_in[j];
         }
     }
-    let mut next = q;
-    let mut qd = circuit.joint_velocity;
-    let mut blocked = [false; 3];
     let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
+    let mut qd = state.qd;
+    if dt > 0.0 {
+        let m = chain.mass_matrix(&q);
+        let range = torque_range(hyd, &q);
+        for j in 0..3 {
+            let inertia = m[j][j].max(1e-9);
+            let a_max = ((range[j].1 - torque[j]) / inertia).max(0.0);
+            let a_min = ((range[j].0 - torque[j]) / inertia).min(0.0);
+            qd[j] += ((circuit.joint_velocity[j] - qd[j]) / dt).clamp(a_min, a_max) * dt;
+        }
+    }
+    let mut next = q;
+    let mut blocked = [false; 3];
     for j in 0..3 {
         next[j] += qd[j] * dt;
         if let Some(lim) = kin.limits[j]
             && (next[j] < lim.min || next[j] > lim.max)
         {
             next[j] = next[j].clamp(lim.min, lim.max);
-            qd[j] = if dt > 0.0 { (next[j] - q[j]) / dt } else { 0.0 };
+            qd[j] = 0.0;
             blocked[j] = true;
         }
     }
@@ -282,7 +308,7 @@ mod tests {
     fn stick_velocity(m: &Machine, swing: f64, payload: f64) -> f64 {
         let chain = m.chain_with_payload(payload);
         let st = TeleopState { q: [0.0, 0.2, -1.3], qd: [0.0; 3] };
-        teleop_step(&m.hydraulics, &m.kinematics, &chain, &st, [swing, 0.0, 1.0], 0.05).state.qd[2]
+        teleop_step(&m.hydraulics, &m.kinematics, &chain, &st, [swing, 0.0, 1.0], 0.05).circuit.joint_velocity[2]
     }
 
     #[test]
@@ -294,8 +320,8 @@ mod tests {
         let chain0 = m.chain_with_payload(0.0);
         let chain5 = m.chain_with_payload(2000.0);
         let st = TeleopState { q: [0.0, 0.0, -1.5], qd: [0.0; 3] };
-        let up0 = teleop_step(&m.hydraulics, &m.kinematics, &chain0, &st, [0.0, 1.0, 0.0], 0.05).state.qd[1];
-        let up5 = teleop_step(&m.hydraulics, &m.kinematics, &chain5, &st, [0.0, 1.0, 0.0], 0.05).state.qd[1];
+        let up0 = teleop_step(&m.hydraulics, &m.kinematics, &chain0, &st, [0.0, 1.0, 0.0], 0.05).circuit.joint_velocity[1];
+        let up5 = teleop_step(&m.hydraulics, &m.kinematics, &chain5, &st, [0.0, 1.0, 0.0], 0.05).circuit.joint_velocity[1];
         assert!(up0 > up5 && up5 > 0.0, "{up0} {up5}");
     }
 
@@ -315,6 +341,32 @@ mod tests {
     }
 
     #[test]
+    fn the_swing_accelerates_at_the_relief_torque_over_its_inertia_then_holds_its_speed() {
+        let m = Machine::bundled().unwrap();
+        let mut st = TeleopState { q: [0.0, 0.2, -1.3], qd: [0.0; 3] };
+        let dt = 0.01;
+        let first = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [1.0, 0.0, 0.0], dt);
+        let (lo, hi) = torque_range(&m.hydraulics, &st.q)[0];
+        assert_relative_eq!(lo, -hi);
+        let a = (hi - first.torque[0]) / m.chain.mass_matrix(&st.q)[0][0];
+        let v_ss = first.circuit.joint_velocity[0];
+        assert!(a * dt < v_ss, "one step does not reach full speed");
+        assert_relative_eq!(first.state.qd[0], a * dt, max_relative = 1e-9);
+        // Held full on, it reaches the valve's steady speed and stays there.
+        let mut t = 0.0;
+        for _ in 0..500 {
+            st = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [1.0, 0.0, 0.0], dt).state;
+            t += dt;
+        }
+        let last = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [1.0, 0.0, 0.0], dt);
+        assert_relative_eq!(last.state.qd[0], last.circuit.joint_velocity[0], max_relative = 1e-9);
+        assert!(t > v_ss / a);
+        // Released, it brakes within the relief torque as well: not in one step.
+        let brake = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [0.0; 3], dt);
+        assert!(brake.state.qd[0] > 0.0 && brake.state.qd[0] < st.qd[0]);
+    }
+
+    #[test]
     fn neutral_levers_hold_the_machine_still() {
         let m = Machine::bundled().unwrap();
         let st = TeleopState { q: [0.4, 0.2, -1.3], qd: [0.0; 3] };
@@ -331,7 +383,7 @@ mod tests {
         let st = TeleopState { q: [0.0, 0.2, -1.3], qd: [0.0; 3] };
         let s = teleop_step(&m.hydraulics, &m.kinematics, &m.chain, &st, [1.0, 0.0, 1.0], 0.05);
         assert!(s.k_factors().2 < 1.0, "{:?}", s.k_factors());
-        assert!(s.state.qd[2] < s.alone[2]);
-        assert_relative_eq!(s.state.qd[0], s.alone[0], max_relative = 0.05);
+        assert!(s.circuit.joint_velocity[2] < s.alone[2]);
+        assert_relative_eq!(s.circuit.joint_velocity[0], s.alone[0], max_relative = 0.05);
     }
 }
