@@ -32,7 +32,7 @@ pub struct Cli {
     mode: ModeArg,
     /// Teleop's mouse levers at start: swing,boom,stick, each −1 … 1 (positive = swing left,
     /// boom up, stick out), e.g. `--mode teleop --levers 1,0,1` to show the stick starved.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     levers: Option<Vec<f64>>,
 }
 

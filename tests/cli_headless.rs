@@ -122,6 +122,7 @@ fn bad_app_options_are_refused_before_a_window_opens() {
     for (args, needle) in [
         (vec!["--levers", "2,0,0"], "--levers needs three numbers from -1 to 1"),
         (vec!["--levers", "0.5,0"], "--levers needs three numbers from -1 to 1"),
+        (vec!["--levers", "-1.5,0,0"], "--levers needs three numbers from -1 to 1"),
         (vec!["--mode", "fly"], "invalid value 'fly'"),
     ] {
         let out = bin().args(&args).output().unwrap();
