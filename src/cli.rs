@@ -165,7 +165,7 @@ fn plan_with_progress(machine: &Machine, req: &PlanRequest, label: &str) -> Resu
     let tty = std::io::stderr().is_terminal();
     let cancel = AtomicBool::new(false);
     let report = |e: &ProgressEvent| {
-        if tty && e.evaluations % 25 == 0 {
+        if tty && e.evaluations.is_multiple_of(25) {
             eprint!("\r{label}: run {} · {} evaluations · best {:.3} s   ", e.run, e.evaluations, e.best_time_s);
         }
     };

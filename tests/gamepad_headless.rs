@@ -268,7 +268,7 @@ fn teleop_velocities_and_gauges_are_the_cores_forward_solve() {
     let machine = Machine::bundled().unwrap();
     let (app, _) = teleop_once(500.0, Vec2::new(-1.0, 0.8), Vec2::new(0.0, -0.5));
     let tp = app.world().resource::<Teleop>();
-    let step = tp.last.clone().unwrap();
+    let step = tp.last.unwrap();
     // The same step computed by the core directly from the state before it.
     let q0 = machine.solve_knot(&app.world().resource::<TaughtPath>().knots[3], 3).unwrap();
     let chain = machine.chain_with_payload(500.0);
