@@ -197,6 +197,10 @@ fn builtin_example() -> Preset {
 /// Opens the app window (or, with `screenshot`, renders one frame to a PNG and exits).
 pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
     use bevy::window::{PresentMode, WindowResolution};
+    // Say what is missing before a window opens, rather than panicking inside the plugin.
+    if let Err(e) = Machine::bundled() {
+        anyhow::bail!("the machine files do not load, so the app cannot start: {e}");
+    }
     let screenshot = opts.screenshot.is_some();
     let mut app = App::new();
     app.add_plugins(
