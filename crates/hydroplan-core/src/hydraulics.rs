@@ -451,10 +451,8 @@ impl Valve {
     }
 
     /// Flow the valve takes at supply pressure `p_s`: actuator inflow plus open-centre flow to `p_down`.
-    fn uptake(&self, unit: &Demand, x: f64, p_s: f64, p_down: f64, k: f64, p_tank: f64) -> (f64, f64) {
-        let q_in = self.inflow(unit, x, p_s, k, p_tank);
-        let q_e = k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt();
-        (q_in, q_e)
+    fn uptake(&self, unit: &Demand, x: f64, p_s: f64, p_down: f64, k: f64, p_tank: f64) -> f64 {
+        self.inflow(unit, x, p_s, k, p_tank) + k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt()
     }
 }
 
@@ -469,17 +467,11 @@ impl Hydraulics {
         let relief = self.main_relief;
         // Line 1 at pump flow q: P1 from q = q_in + q_e (monotone in P1).
         let line1 = |q: f64| -> f64 {
-            let total = |p: f64| {
-                let (a, b) = self.valves[1].uptake(&unit[1], x[1], p, pt, k, pt);
-                a + b - q
-            };
+            let total = |p: f64| self.valves[1].uptake(&unit[1], x[1], p, pt, k, pt) - q;
             brent(pt, 4.0 * relief, total, 1e-3, 0.0).unwrap_or(4.0 * relief)
         };
         // Stick valve consumption at its supply pressure P.
-        let stick_take = |p: f64| {
-            let (a, b) = self.valves[2].uptake(&unit[2], x[2], p, pt, k, pt);
-            a + b
-        };
+        let stick_take = |p: f64| self.valves[2].uptake(&unit[2], x[2], p, pt, k, pt);
         // P between the valves for swing supply P2: centre flow of the swing valve = stick uptake.
         let p_between = |p2: f64| -> f64 {
             let a_e = self.valves[0].bypass.eval(x[0]);

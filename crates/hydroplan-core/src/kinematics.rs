@@ -17,6 +17,14 @@ pub struct Limit {
     pub max: f64,
 }
 
+impl Limit {
+    /// Whether a joint at `angle` sits on this limit and `direction` (any rate or command, by
+    /// its sign) would drive it past: such a joint is held.
+    pub fn holds(&self, angle: f64, direction: f64) -> bool {
+        (angle <= self.min + 1e-12 && direction < 0.0) || (angle >= self.max - 1e-12 && direction > 0.0)
+    }
+}
+
 /// Link parameters a1, d1, a2, a3 of Table A.1 and the joint limits, read from the URDF.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Kinematics {

@@ -5,14 +5,18 @@
 //! knot without overshooting on uneven spacing; the new knots lie at equal arc length along it,
 //! the first and last knots kept.
 
+/// Straight-line distance between two points (m).
+pub fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
 /// Points along a centripetal Catmull–Rom segment p1 → p2 with neighbours p0, p3.
 fn catmull_rom(p0: [f64; 3], p1: [f64; 3], p2: [f64; 3], p3: [f64; 3], s: f64) -> [f64; 3] {
-    let dist = |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     // Knot parameters t_i = t_{i-1} + |p_i − p_{i-1}|^0.5 (centripetal), floored against duplicates.
     let t0 = 0.0;
-    let t1 = t0 + dist(p0, p1).sqrt().max(1e-9);
-    let t2 = t1 + dist(p1, p2).sqrt().max(1e-9);
-    let t3 = t2 + dist(p2, p3).sqrt().max(1e-9);
+    let t1 = t0 + distance(&p0, &p1).sqrt().max(1e-9);
+    let t2 = t1 + distance(&p1, &p2).sqrt().max(1e-9);
+    let t3 = t2 + distance(&p2, &p3).sqrt().max(1e-9);
     let t = t1 + s * (t2 - t1);
     let lerp = |a: [f64; 3], b: [f64; 3], ta: f64, tb: f64| -> [f64; 3] {
         let w = (t - ta) / (tb - ta);
@@ -62,8 +66,7 @@ pub fn resample(knots: &[[f64; 3]], count: usize) -> Vec<[f64; 3]> {
     let dense = curve(knots, 400);
     let mut cum = vec![0.0];
     for w in dense.windows(2) {
-        let d = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2)).sqrt();
-        cum.push(cum.last().unwrap_or(&0.0) + d);
+        cum.push(cum.last().unwrap_or(&0.0) + distance(&w[0], &w[1]));
     }
     let total = *cum.last().unwrap_or(&0.0);
     (0..count)

@@ -69,10 +69,7 @@ pub fn jog(kin: &Kinematics, q: &Joints, v: [f64; 3], dt: f64, max_rate: [f64; 3
         for _ in 0..3 {
             let mut changed = false;
             for j in 0..3 {
-                if let Some(lim) = kin.limits[j]
-                    && free[j]
-                    && ((q[j] <= lim.min + 1e-12 && qd[j] < 0.0) || (q[j] >= lim.max - 1e-12 && qd[j] > 0.0))
-                {
+                if free[j] && kin.limits[j].is_some_and(|lim| lim.holds(q[j], qd[j])) {
                     free[j] = false;
                     blocked[j] = true;
                     changed = true;
@@ -185,9 +182,7 @@ pub fn teleop_step(hyd: &Hydraulics, kin: &Kinematics, chain: &Chain, state: &Te
     let q = state.q;
     let mut spools = spools.map(|s| if s.is_finite() { s.clamp(-1.0, 1.0) } else { 0.0 });
     for j in 0..3 {
-        if let Some(lim) = kin.limits[j]
-            && ((q[j] <= lim.min + 1e-12 && spools[j] < 0.0) || (q[j] >= lim.max - 1e-12 && spools[j] > 0.0))
-        {
+        if kin.limits[j].is_some_and(|lim| lim.holds(q[j], spools[j])) {
             spools[j] = 0.0;
         }
     }
