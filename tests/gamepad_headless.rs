@@ -20,6 +20,7 @@ use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner};
 use hydroplan::app::playback::{MachinePose, PlaybackCommand};
 use hydroplan::app::teach::{FINE_SPEED_M_S, Teach};
 use hydroplan::app::teleop::{Recording, Teleop, TeleopCommand, substeps};
+use hydroplan_core::path::distance;
 use hydroplan_core::teleop::{TeleopState, teleop_step};
 use hydroplan_core::{Knots, Machine, Preset};
 
@@ -156,7 +157,7 @@ fn jogging_into_a_joint_limit_stops_at_the_limit_without_jumping() {
             let lim = machine.kinematics.limits[j].unwrap();
             assert!(t.q[j] >= lim.min && t.q[j] <= lim.max, "joint {j} left its limits: {}", t.q[j]);
         }
-        let step = (0..3).map(|i| (t.xyz[i] - last[i]).powi(2)).sum::<f64>().sqrt();
+        let step = distance(&t.xyz, &last);
         // At most the fast jog speed (0.8 m/s) times the frame, give or take the curvature of
         // the arc the linearised rates trace.
         assert!(step <= 0.8 * FRAME_S * 1.01, "the end-effector jumped {step} m in one frame");
@@ -349,8 +350,7 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
     assert!(app.world().resource::<Teleop>().state.qd.iter().all(|v| v.abs() < hydroplan::app::teleop::REST_SPEED_RAD_S));
     let end = machine.forward(&app.world().resource::<Teleop>().state.q);
     let target = machine.forward(&q1);
-    let d = (0..3).map(|i| (end[i] - target[i]).powi(2)).sum::<f64>().sqrt();
-    assert!(d <= hydroplan::app::teleop::ARRIVE_TOLERANCE_M);
+    assert!(distance(&end, &target) <= hydroplan::app::teleop::ARRIVE_TOLERANCE_M);
 }
 
 #[test]

@@ -88,6 +88,13 @@ impl OperatorInput {
         self.pressed.contains(&p)
     }
 
+    /// Records a press once per frame, however many devices made it.
+    fn press(&mut self, p: Press) {
+        if !self.pressed.contains(&p) {
+            self.pressed.push(p);
+        }
+    }
+
     /// Whether any stick is off centre.
     pub fn moving(&self) -> bool {
         self.left != Vec2::ZERO || self.right != Vec2::ZERO
@@ -160,8 +167,8 @@ fn read_controller(
             next.fast = next.fast.max(trigger.min(1.0));
         }
         for (b, p) in GAMEPAD_PRESSES {
-            if pad.just_pressed(b) && !next.pressed.contains(&p) {
-                next.pressed.push(p);
+            if pad.just_pressed(b) {
+                next.press(p);
             }
         }
     }
@@ -174,8 +181,8 @@ fn read_controller(
             next.fast = 1.0;
         }
         for (c, p) in KEY_PRESSES {
-            if keys.just_pressed(c) && !next.pressed.contains(&p) {
-                next.pressed.push(p);
+            if keys.just_pressed(c) {
+                next.press(p);
             }
         }
     }

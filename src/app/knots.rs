@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use bevy::prelude::*;
+use hydroplan_core::path::distance;
 use hydroplan_core::planner::v0_lower_bound;
 use hydroplan_core::{Joints, Knots, Machine, PlanOptions, PlanRequest, Preset, Trajectory, resample_knots, validate};
 
@@ -259,13 +260,13 @@ impl TaughtPath {
     fn capture(&mut self, machine: &Machine, at: [f64; 3], replace: Option<usize>) -> Result<bool, Refusal> {
         let n = self.knots.len();
         let index = replace.unwrap_or(n);
-        if index > n || (replace.is_some() && index == n) {
+        if replace.is_some_and(|k| k >= n) {
             return Err(Refusal { knot: Some(index), attempted: Some(at), reason: format!("there is no knot {index} to re-capture; the path has {n} knots") });
         }
         let q = machine.solve_knot(&at, index).map_err(|e| Refusal { knot: Some(index), attempted: Some(at), reason: e.to_string() })?;
         let neighbours = [index.checked_sub(1), if replace.is_some() { Some(index + 1) } else { None }];
         for k in neighbours.into_iter().flatten().filter(|&k| k < n) {
-            let d = (0..3).map(|i| (self.knots[k][i] - at[i]).powi(2)).sum::<f64>().sqrt();
+            let d = distance(&self.knots[k], &at);
             if d < MIN_CAPTURE_SPACING_M {
                 return Err(Refusal {
                     knot: Some(index),

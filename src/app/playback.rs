@@ -5,6 +5,7 @@ use bevy::prelude::*;
 use hydroplan_core::Joints;
 
 use super::AppSystems;
+use super::controller::ControlMode;
 use super::knots::{PathEdit, TaughtPath};
 use super::planning::ActivePlan;
 
@@ -86,7 +87,15 @@ pub(super) fn plugin(app: &mut App) {
     app.add_message::<PlaybackCommand>()
         .init_resource::<Playback>()
         .init_resource::<MachinePose>()
-        .add_systems(Update, (follow_edits, handle_commands, reset_on_new_plan, advance, update_pose).chain().in_set(AppSystems::Playback));
+        .add_systems(Update, (follow_mode, follow_edits, handle_commands, reset_on_new_plan, advance, update_pose).chain().in_set(AppSystems::Playback));
+}
+
+/// Back in mouse mode, the drawn pose follows the plan and the knots again (teach and teleop
+/// left it live).
+fn follow_mode(mode: Res<ControlMode>, mut pose: ResMut<MachinePose>) {
+    if mode.is_changed() && *mode == ControlMode::Mouse && pose.source == PoseSource::Live {
+        pose.source = PoseSource::Plan;
+    }
 }
 
 /// Dragging or selecting a knot shows the machine at that knot.

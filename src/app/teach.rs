@@ -77,10 +77,6 @@ fn teach(
     if *mode != ControlMode::Teach {
         if state.started {
             state.started = false;
-            // Back to the mouse: the drawn pose follows the plan and the knots again.
-            if *mode == ControlMode::Mouse && pose.source == PoseSource::Live {
-                pose.source = PoseSource::Plan;
-            }
         }
         return;
     }

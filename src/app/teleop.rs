@@ -6,6 +6,7 @@
 //! at its last and compares its time with the planned optimum ("operator vs optimum").
 
 use bevy::prelude::*;
+use hydroplan_core::path::distance;
 use hydroplan_core::teleop::{TeleopState, TeleopStep, teleop_step};
 
 use super::controller::{ControlMode, ControllerRead, OperatorInput, Press};
@@ -190,9 +191,6 @@ fn drive(
             teleop.started = false;
             teleop.last = None;
             teleop.recording = Recording::Off;
-            if *mode == ControlMode::Mouse && pose.source == PoseSource::Live {
-                pose.source = PoseSource::Plan;
-            }
         }
         return;
     }
@@ -209,13 +207,15 @@ fn drive(
     let frame = time.delta_secs_f64().min(MAX_FRAME_S);
     let steps = substeps(frame);
     let dt = frame / steps as f64;
-    let mut step = teleop_step(&machine.hydraulics, &machine.kinematics, chain, &teleop.state, spools, 0.0);
+    let mut last = None;
     for _ in 0..steps {
-        step = teleop_step(&machine.hydraulics, &machine.kinematics, chain, &teleop.state, spools, dt);
+        let step = teleop_step(&machine.hydraulics, &machine.kinematics, chain, &teleop.state, spools, dt);
         teleop.state = step.state;
         teleop.t += dt;
+        last = Some(step);
     }
-    teleop.last = Some(step);
+    // An empty frame still shows the circuit at these levers.
+    teleop.last = Some(last.unwrap_or_else(|| teleop_step(&machine.hydraulics, &machine.kinematics, chain, &teleop.state, spools, 0.0)));
     pose.source = PoseSource::Live;
     if pose.joints != teleop.state.q {
         pose.joints = teleop.state.q;
@@ -226,7 +226,7 @@ fn drive(
     match teleop.recording.clone() {
         Recording::Armed { target } if spools.iter().any(|s| *s != 0.0) => teleop.recording = Recording::Running { start_t: t, target },
         Recording::Running { start_t, target } => {
-            let d = (0..3).map(|i| (xyz[i] - target[i]).powi(2)).sum::<f64>().sqrt();
+            let d = distance(&xyz, &target);
             let at_rest = teleop.state.qd.iter().all(|v| v.abs() < REST_SPEED_RAD_S);
             if d <= ARRIVE_TOLERANCE_M && at_rest {
                 let operator_s = t - start_t;
