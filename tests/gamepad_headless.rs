@@ -373,3 +373,22 @@ fn opening_in_teach_or_teleop_starts_from_a_valid_pose() {
         assert_eq!(app.world().resource::<MachinePose>().joints, first);
     }
 }
+
+#[test]
+fn back_in_mouse_mode_the_drawn_pose_follows_the_knots_again() {
+    let mut app = app("back");
+    let machine = Machine::bundled().unwrap();
+    let pad = connect(&mut app);
+    teach_at_knot(&mut app, 3);
+    axis(&mut app, pad, GamepadAxis::LeftStickY, 1.0);
+    for _ in 0..5 {
+        app.update();
+    }
+    axis(&mut app, pad, GamepadAxis::LeftStickY, 0.0);
+    app.update();
+    assert_eq!(app.world().resource::<MachinePose>().joints, app.world().resource::<Teach>().q);
+    send(&mut app, SetMode(ControlMode::Mouse));
+    send(&mut app, PathEdit::Select(Some(5)));
+    let knot5 = machine.solve_knot(&app.world().resource::<TaughtPath>().knots[5], 5).unwrap();
+    assert_eq!(app.world().resource::<MachinePose>().joints, knot5);
+}

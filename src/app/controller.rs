@@ -122,7 +122,7 @@ pub(super) fn plugin(app: &mut App) {
         .add_systems(Update, (read_controller, connection_notices, apply_mode).chain().in_set(AppSystems::Input).before(ControllerRead));
 }
 
-/// Systems that read [`OperatorInput`] run after this set.
+/// Systems that read [`OperatorInput`] join this set; the controller's own systems run before it.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ControllerRead;
 
