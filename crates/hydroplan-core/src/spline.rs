@@ -28,6 +28,15 @@ impl Piece {
         let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
         (p, v, a)
     }
+
+    /// Θ', Θ'', Θ''' at local time τ (Horner's rule; Θ''' of the quartic and quintic pieces too).
+    fn shape(&self, t: f64) -> (f64, f64, f64) {
+        let c = &self.c;
+        let v = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
+        let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+        let j = 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5]);
+        (v, a, j)
+    }
 }
 
 /// Knot velocities θ'_2 … θ'_{n-1} of one joint from acceleration continuity, eq. (B.14).
@@ -125,6 +134,11 @@ impl JointSpline {
     pub fn eval_segment(&self, seg: usize, tau: f64) -> (f64, f64, f64) {
         self.pieces[seg].eval(tau)
     }
+
+    /// Θ', Θ'', Θ''' at local time τ of segment `seg` (that piece's polynomial, so one-sided at a knot).
+    pub fn shape_segment(&self, seg: usize, tau: f64) -> (f64, f64, f64) {
+        self.pieces[seg].shape(tau)
+    }
 }
 
 /// Joint trajectory θ(t) of all three joints through the joint knots over the intervals h.
@@ -186,6 +200,19 @@ impl Trajectory {
             s.acc[j] = a;
         }
         s
+    }
+
+    /// θ̇, θ̈ and θ⃛ at local time τ of segment `seg`, from that piece's polynomials (at a knot,
+    /// the jerk of the piece given: it jumps there).
+    pub fn shape_at_segment(&self, seg: usize, tau: f64) -> [Joints; 3] {
+        let mut d = [[0.0; 3]; 3];
+        for j in 0..3 {
+            let (v, a, k) = self.splines[j].shape_segment(seg, tau);
+            d[0][j] = v;
+            d[1][j] = a;
+            d[2][j] = k;
+        }
+        d
     }
 
     /// Segment index and local time of time t (clamped to [0, T_f]).
@@ -274,6 +301,31 @@ mod tests {
         let h_all = [1.44, 1.40, 2.23, 2.51, 2.70, 1.99, 1.43];
         for n in 2..=8 {
             check_continuity(&all[..n], &h_all[..n - 1]);
+        }
+    }
+
+    #[test]
+    fn shape_is_the_pieces_derivatives_and_its_jerk_the_rate_of_the_acceleration() {
+        // 8 knots (quartic, cubics, quartic) and 2 knots (the quintic): θ', θ'' as `at_segment`
+        // gives them, θ''' as a central difference of θ'' on the same piece.
+        let all = table_4_2();
+        let h_all = [1.44, 1.40, 2.23, 2.51, 2.70, 1.99, 1.43];
+        for n in [2, 8] {
+            let tr = Trajectory::new(&all[..n], &h_all[..n - 1]);
+            for seg in 0..tr.segments() {
+                for k in 0..=10 {
+                    let tau = h_all[seg] * k as f64 / 10.0;
+                    let [d1, d2, d3] = tr.shape_at_segment(seg, tau);
+                    let st = tr.at_segment(seg, tau);
+                    let e = 1e-5;
+                    let (a, b) = (tr.at_segment(seg, tau - e).acc, tr.at_segment(seg, tau + e).acc);
+                    for j in 0..3 {
+                        assert_relative_eq!(d1[j], st.vel[j], epsilon = 1e-12);
+                        assert_relative_eq!(d2[j], st.acc[j], epsilon = 1e-12);
+                        assert_relative_eq!(d3[j], (b[j] - a[j]) / (2.0 * e), epsilon = 1e-6, max_relative = 1e-6);
+                    }
+                }
+            }
         }
     }
 

@@ -53,7 +53,7 @@
 use crate::dynamics::{Chain, Wrench};
 use crate::stability::Stability;
 use crate::error::{Error, Result};
-use crate::hydraulics::{Hydraulics, brent_from};
+use crate::hydraulics::{CircuitDemand, Hydraulics, brent_from};
 use crate::kinematics::Joints;
 use crate::spline::{JointState, Trajectory};
 
@@ -119,6 +119,15 @@ pub struct PathPoint {
     pub jerk: Option<(Joints, Joints)>,
 }
 
+/// The spool displacements (swing, boom, stick) the last circuit solve at one path point found:
+/// the guess [`Limits::admits`] bounds the next margin there from (NaN: none yet).
+pub type SpoolHint = std::cell::Cell<[f64; 3]>;
+
+/// A fresh hint (no solve yet).
+fn no_hint() -> SpoolHint {
+    std::cell::Cell::new([f64::NAN; 3])
+}
+
 /// One grid interval: its start, midpoint and end points and its length Δs.
 #[derive(Clone, Copy)]
 struct Span<'a> {
@@ -126,6 +135,8 @@ struct Span<'a> {
     m: &'a PathPoint,
     q: &'a PathPoint,
     ds: f64,
+    /// The spool hints of p, m and q ([`Limits::admits`]).
+    hints: [&'a SpoolHint; 3],
 }
 
 /// Candidate accelerations s̈ tried, after the previous point's answer, to find a feasible one at
@@ -169,19 +180,8 @@ impl Limits<'_> {
     pub fn margin(&self, p: &PathPoint, x: f64, u: f64) -> f64 {
         let sd = x.max(0.0).sqrt();
         let base = match self {
-            Limits::Hydraulic { hyd, chain, tip } => {
-                // Tip-over: the margin of the wrench w_u u + w_x x + w_g must stay ≥ its minimum.
-                let tipping = match (tip, &p.base) {
-                    (Some((st, min)), Some([w_u, w_x, w_g])) => min - st.margin(&w_u.scaled_plus(u, &w_x.scaled_plus(x, w_g)), &chain.gravity),
-                    _ => f64::NEG_INFINITY,
-                };
-                let t: Joints = std::array::from_fn(|j| p.t_u[j] * u + p.t_x[j] * x + p.t_g[j]);
-                let v = p.state.vel.map(|v| v * sd);
-                let d = [
-                    hyd.swing.demand(v[0], t[0], hyd.p_tank),
-                    hyd.boom.demand_with_jacobian(p.jacobians[0], v[1], t[1], hyd.p_tank),
-                    hyd.stick.demand_with_jacobian(p.jacobians[1], v[2], t[2], hyd.p_tank),
-                ];
+            Limits::Hydraulic { hyd, .. } => {
+                let (d, tipping) = self.hydraulic_demand(p, x, u);
                 // With the continuity bound the limits are held a little inside (see
                 // `LIMIT_RESERVE`).
                 hyd.margin(&d).max(tipping) + if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 }
@@ -194,11 +194,62 @@ impl Limits<'_> {
                 })
                 .fold(f64::NEG_INFINITY, f64::max),
         };
+        Self::with_jerk_state(p, base, sd, u)
+    }
+
+    /// The oracle's margin with the continuity bound's state constraint at `p`, if any, added.
+    fn with_jerk_state(p: &PathPoint, base: f64, sd: f64, u: f64) -> f64 {
         match p.jerk {
             // (`f64::max` would drop a NaN margin, which must stay infeasible.)
             Some((b, d3)) if !base.is_nan() => base.max(jerk_state_margin(&p.state.vel, &p.state.acc, &d3, sd, u, &b)),
             _ => base,
         }
+    }
+
+    /// Hydraulic mode: the circuit's demand at (x, u) at `p` — torques T = t_u u + t_x x + G,
+    /// flows θ' √x — and the tip-over term (its minimum less the margin of the base wrench
+    /// w_u u + w_x x + w_g; −∞ without the constraint). Box mode: nothing to demand.
+    fn hydraulic_demand(&self, p: &PathPoint, x: f64, u: f64) -> (CircuitDemand, f64) {
+        let Limits::Hydraulic { hyd, chain, tip } = self else { return (CircuitDemand::default(), f64::NEG_INFINITY) };
+        let sd = x.max(0.0).sqrt();
+        let tipping = match (tip, &p.base) {
+            (Some((st, min)), Some([w_u, w_x, w_g])) => min - st.margin(&w_u.scaled_plus(u, &w_x.scaled_plus(x, w_g)), &chain.gravity),
+            _ => f64::NEG_INFINITY,
+        };
+        let t: Joints = std::array::from_fn(|j| p.t_u[j] * u + p.t_x[j] * x + p.t_g[j]);
+        let v = p.state.vel.map(|v| v * sd);
+        let d = [
+            hyd.swing.demand(v[0], t[0], hyd.p_tank),
+            hyd.boom.demand_with_jacobian(p.jacobians[0], v[1], t[1], hyd.p_tank),
+            hyd.stick.demand_with_jacobian(p.jacobians[1], v[2], t[2], hyd.p_tank),
+        ];
+        (d, tipping)
+    }
+
+    /// Whether [`Limits::margin`]`(p, x, u) <= 0`: the same answer, for less work where the
+    /// circuit has room to spare. In hydraulic mode the cheap terms (tip-over, the jerk state)
+    /// come first, then [`Hydraulics::margin_bound`] from the spools `hint` holds (those the last
+    /// solve at this point found), which proves the demand feasible without solving the circuit
+    /// where it lies below −1e-9 (far beyond the solves' rounding); only otherwise is the circuit
+    /// solved, and its spools kept in `hint`. The hint decides the cost, never the answer.
+    pub fn admits(&self, p: &PathPoint, x: f64, u: f64, hint: &SpoolHint) -> bool {
+        let Limits::Hydraulic { hyd, .. } = self else { return self.margin(p, x, u) <= 0.0 };
+        let sd = x.max(0.0).sqrt();
+        let reserve = if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 };
+        let (d, tipping) = self.hydraulic_demand(p, x, u);
+        let state = Self::with_jerk_state(p, tipping + reserve, sd, u);
+        if state.is_finite() && state > 0.0 {
+            return false;
+        }
+        if hyd.margin_bound_applies() {
+            let guess = hint.get();
+            if guess.iter().all(|g| g.is_finite()) && hyd.margin_bound_unchecked(&d, &guess) + reserve < -1e-9 && state <= 0.0 {
+                return true;
+            }
+        }
+        let (m, spools) = hyd.margin_with_spools(&d);
+        hint.set(spools);
+        Self::with_jerk_state(p, m.max(tipping) + reserve, sd, u) <= 0.0
     }
 
     /// Box mode, closed form: the admissible u interval at x, or `None` if empty.
@@ -255,9 +306,14 @@ impl Limits<'_> {
     }
 
     /// Whether `interval_margin(…) <= 0.0`, stopping at the first of its points that fails (the
-    /// same answer for less work where only the sign is needed).
-    /// (`f64::max` skips a NaN term, so a NaN fails only when every term is NaN, as there.)
-    fn interval_ok(&self, p: &PathPoint, m: &PathPoint, q: &PathPoint, ds: f64, x: f64, u: f64) -> bool {
+    /// same answer for less work where only the sign is needed). In hydraulic mode each point is
+    /// [`Limits::admits`]'s test, where a NaN margin is inadmissible.
+    /// (Box mode: `f64::max` skips a NaN term, so a NaN fails only when every term is NaN, as there.)
+    fn interval_ok(&self, sp: Span, x: f64, u: f64) -> bool {
+        let Span { p, m, q, ds, hints } = sp;
+        if let Limits::Hydraulic { .. } = self {
+            return self.admits(p, x, u, hints[0]) && self.admits(q, (x + 2.0 * ds * u).max(0.0), u, hints[2]) && self.admits(m, (x + ds * u).max(0.0), u, hints[1]);
+        }
         let a = self.margin(p, x, u);
         if a > 0.0 {
             return false;
@@ -274,22 +330,22 @@ impl Limits<'_> {
     }
 
     /// Some admissible u at x over [p, q] (hydraulic mode), trying `hint` first.
-    fn find_feasible(&self, p: &PathPoint, m: &PathPoint, q: &PathPoint, ds: f64, x: f64, hint: f64) -> Option<f64> {
-        std::iter::once(hint).chain(U_CANDIDATES).find(|&u| self.interval_ok(p, m, q, ds, x, u))
+    fn find_feasible(&self, sp: Span, x: f64, hint: f64) -> Option<f64> {
+        std::iter::once(hint).chain(U_CANDIDATES).find(|&u| self.interval_ok(sp, x, u))
     }
 
     /// Whether some admissible u ≤ `cap` exists at x (the backward pass's test).
     fn reaches(&self, sp: Span, x: f64, cap: f64, hint: &mut f64) -> bool {
-        let Span { p, m, q, ds } = sp;
+        let Span { p, q, ds, .. } = sp;
         match self {
             Limits::Box(b) => Self::box_interval(b, p, q, ds, x).is_some_and(|(lo, _)| lo <= cap),
             Limits::Hydraulic { .. } => {
-                if self.interval_ok(p, m, q, ds, x, cap) {
+                if self.interval_ok(sp, x, cap) {
                     *hint = cap;
                     return true;
                 }
                 // Infeasible at cap: by A2 the admissible interval lies wholly below or above it.
-                match self.find_feasible(p, m, q, ds, x, *hint) {
+                match self.find_feasible(sp, x, *hint) {
                     Some(u) => {
                         *hint = u;
                         u < cap
@@ -302,14 +358,14 @@ impl Limits<'_> {
 
     /// The largest admissible u ≤ `cap` at x (the forward pass's choice), `None` if none.
     fn largest_below(&self, sp: Span, x: f64, cap: f64, hint: &mut f64) -> Option<f64> {
-        let Span { p, m, q, ds } = sp;
+        let Span { p, m, q, ds, .. } = sp;
         match self {
             Limits::Box(b) => Self::box_interval(b, p, q, ds, x).filter(|(lo, _)| *lo <= cap).map(|(_, hi)| hi.min(cap)),
             Limits::Hydraulic { .. } => {
-                if self.interval_ok(p, m, q, ds, x, cap) {
+                if self.interval_ok(sp, x, cap) {
                     return Some(cap);
                 }
-                let u0 = self.find_feasible(p, m, q, ds, x, *hint)?;
+                let u0 = self.find_feasible(sp, x, *hint)?;
                 if u0 >= cap {
                     return None;
                 }
@@ -322,7 +378,7 @@ impl Limits<'_> {
     }
 
     /// The maximum-velocity curve at `p`: the largest x with some admissible u (A1).
-    fn x_max(&self, p: &PathPoint, hint: &mut f64, guess: f64) -> f64 {
+    fn x_max(&self, p: &PathPoint, spools: &SpoolHint, hint: &mut f64, guess: f64) -> f64 {
         let upper = match self {
             Limits::Box(b) => (0..3)
                 .filter(|&j| p.state.vel[j].abs() > 1e-12)
@@ -341,7 +397,7 @@ impl Limits<'_> {
         };
         let ok = |x: f64, hint: &mut f64| match self {
             Limits::Box(b) => Self::box_u_interval(b, p, x).is_some(),
-            Limits::Hydraulic { .. } => std::iter::once(*hint).chain(U_CANDIDATES).find(|&u| self.margin(p, x, u) <= 0.0).inspect(|u| *hint = *u).is_some(),
+            Limits::Hydraulic { .. } => std::iter::once(*hint).chain(U_CANDIDATES).find(|&u| self.admits(p, x, u, spools)).inspect(|u| *hint = *u).is_some(),
         };
         if ok(upper, hint) {
             return upper;
@@ -555,13 +611,9 @@ pub fn state_at(tr: &Trajectory, law: &TimeLaw, t: f64) -> JointState {
     JointState { pos: p.pos, vel: p.vel.map(|v| v * sd), acc: std::array::from_fn(|j| p.vel[j] * sdd + p.acc[j] * sd * sd) }
 }
 
-/// θ''' at local time τ of spline segment `seg`: the central difference of θ'' on that piece's
-/// own polynomial (θ'' is at most quadratic on the 4-3-…-3-4 spline's pieces, where this is exact;
-/// cubic on the two-knot quintic, where it is to O(h²)), so one-sided at a knot.
+/// θ''' at local time τ of spline segment `seg`, from that piece's own polynomial (so one-sided at a knot).
 fn third_derivative(tr: &Trajectory, seg: usize, tau: f64) -> Joints {
-    let h = 1e-4 * tr.intervals()[seg];
-    let (a, b) = (tr.at_segment(seg, tau - h).acc, tr.at_segment(seg, tau + h).acc);
-    std::array::from_fn(|j| (b[j] - a[j]) / (2.0 * h))
+    tr.shape_at_segment(seg, tau)[2]
 }
 
 /// Joint jerk d/dt (θ' s̈ + θ'' ṡ²) = θ' s⃛ + 3 θ'' ṡ s̈ + θ''' ṡ³ at derivatives `d` of s(t) on
@@ -574,9 +626,8 @@ fn joint_jerk(tr: &Trajectory, from: f64, d: [f64; 4]) -> Joints {
         seg -= 1;
         tau = s - tr.knot_times()[seg];
     }
-    let p = tr.at_segment(seg, tau);
-    let d3 = third_derivative(tr, seg, tau);
-    std::array::from_fn(|j| p.vel[j] * sddd + 3.0 * p.acc[j] * sd * sdd + d3[j] * sd * sd * sd)
+    let [d1, d2, d3] = tr.shape_at_segment(seg, tau);
+    std::array::from_fn(|j| d1[j] * sddd + 3.0 * d2[j] * sd * sdd + d3[j] * sd * sd * sd)
 }
 
 /// Joint jerk θ⃛ along the path at time t of a law (rad/s³); where s̈ jumps (a second-order law
@@ -690,8 +741,9 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
             Limits::Box(_) => points[..n].to_vec(),
             Limits::Hydraulic { .. } => grid.windows(2).map(|w| limits.point(tr, 0.5 * (w[0] + w[1]))).collect(),
         };
-        let k = controllable(limits, &points, &mids, false);
-        return second_order_forward(limits, &points, &mids, &k);
+        let hints: Vec<SpoolHint> = (0..2 * n + 1).map(|_| no_hint()).collect();
+        let k = controllable(limits, &points, &mids, &hints, false);
+        return second_order_forward(limits, &points, &mids, &hints, &k);
     };
     let grid = with_knots(grid, tr);
     let n = grid.len() - 1;
@@ -714,7 +766,9 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
         .map(|(i, &s)| PathPoint { jerk: Some((planned, if i < n { d3[i][0] } else { d3[n - 1][2] })), ..limits.point(tr, s) })
         .collect();
     let mids: Vec<PathPoint> = grid.windows(2).enumerate().map(|(i, w)| PathPoint { jerk: Some((planned, d3[i][1])), ..limits.point(tr, 0.5 * (w[0] + w[1])) }).collect();
-    let k = controllable(limits, &points, &mids, true);
+    // Spool hints of the grid points, the midpoints and the quarter points, in that order.
+    let hints: Vec<SpoolHint> = (0..4 * n + 1).map(|_| no_hint()).collect();
+    let k = controllable(limits, &points, &mids, &hints, true);
     let v0_top = k[0].sqrt();
     if !(v0_top > 0.0 && v0_top.is_finite()) {
         return Err(Error::Infeasible { reason: "the path cannot be started (no admissible speed just after its start)".into() });
@@ -730,7 +784,7 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
             })
         })
         .collect();
-    let mut pass = JerkPass { tr, pieces, quarters, limits, points: &points, mids: &mids, d3: &d3, k, bound: planned, v0_top, failed: std::cell::RefCell::new(Vec::new()) };
+    let mut pass = JerkPass { tr, pieces, quarters, limits, points: &points, mids: &mids, d3: &d3, k, bound: planned, v0_top, failed: std::cell::RefCell::new(Vec::new()), hints };
     // (ṡ, s̈) at each grid point (the first step sets ṡ(0)); the steps; which took the largest
     // admissible μ; how often the pass got stuck at each point.
     let mut state = vec![(0.0, 0.0); n + 1];
@@ -1007,12 +1061,20 @@ struct JerkPass<'a> {
     v0_top: f64,
     /// The (point, ṡ²) of the last look-ahead that failed, up to where it found no admissible step.
     failed: std::cell::RefCell<Vec<(usize, f64)>>,
+    /// Spool guesses of the oracle's points ([`Limits::admits`]): the N + 1 grid points, the N
+    /// midpoints, then each step's two quarter points.
+    hints: Vec<SpoolHint>,
 }
 
 impl JerkPass<'_> {
     /// The jerk bound at path point `p` (θ''' = `d3`) at (ṡ, s̈, s⃛): `Ok`, or which side it leaves.
     fn jerk_ok(&self, p: &PathPoint, d3: &Joints, v: f64, a: f64, s3: f64) -> std::result::Result<(), Miss> {
-        let (lo, hi) = jerk_window(&p.state.vel, &p.state.acc, d3, v, a, &self.bound).ok_or(Miss::Other)?;
+        self.jerk_ok_with(&p.state.vel, &p.state.acc, d3, v, a, s3)
+    }
+
+    /// [`JerkPass::jerk_ok`] where the path's θ', θ'', θ''' are given.
+    fn jerk_ok_with(&self, d1: &Joints, d2: &Joints, d3: &Joints, v: f64, a: f64, s3: f64) -> std::result::Result<(), Miss> {
+        let (lo, hi) = jerk_window(d1, d2, d3, v, a, &self.bound).ok_or(Miss::Other)?;
         let tol = 1e-9 * (hi - lo).abs().max(1.0);
         if s3 > hi + tol {
             Err(Miss::High)
@@ -1044,8 +1106,8 @@ impl JerkPass<'_> {
         for k in 1..8 {
             let [sq, vq, aq, jq] = st.at(st.tau * k as f64 / 8.0);
             let tau = p.s + sq - start;
-            let at = PathPoint { state: self.tr.at_segment(seg, tau), ..*p };
-            self.jerk_ok(&at, &third_derivative(self.tr, seg, tau), vq, aq, jq)?;
+            let [d1, d2, d3] = self.tr.shape_at_segment(seg, tau);
+            self.jerk_ok_with(&d1, &d2, &d3, vq, aq, jq)?;
         }
         self.jerk_ok(q, &self.d3[i][2], v1, a1, st.j1)?;
         // Braking no harder than s⃛ can end before the motion stops: bringing s̈ from a1 < 0 up to
@@ -1058,12 +1120,13 @@ impl JerkPass<'_> {
                 return Err(Miss::Stop);
             }
         }
-        if !(self.limits.margin(q, (v1 * v1).max(0.0), a1) <= 0.0) || !(self.limits.margin(m, vm * vm, am) <= 0.0) {
+        let n = self.points.len() - 1;
+        if !self.limits.admits(q, (v1 * v1).max(0.0), a1, &self.hints[i + 1]) || !self.limits.admits(m, vm * vm, am, &self.hints[n + 1 + i]) {
             return Err(Miss::Other);
         }
-        for p4 in &self.quarters[i] {
+        for (k, p4) in self.quarters[i].iter().enumerate() {
             let [_, v4, a4, _] = st.at(quartic_time(st.v, st.a, st.j0, (st.j1 - st.j0) / st.tau, p4.s - p.s, st.tau));
-            if !(self.limits.margin(p4, v4 * v4, a4) <= 0.0) {
+            if !self.limits.admits(p4, v4 * v4, a4, &self.hints[2 * n + 1 + 2 * i + k]) {
                 return Err(Miss::Other);
             }
         }
@@ -1196,7 +1259,7 @@ impl JerkPass<'_> {
             }
             ahead.push((j, x));
         }
-        ahead.iter().all(|&(j, x)| cheap(j, x)) && ahead.iter().all(|&(j, x)| self.limits.margin(&self.points[j], x, a) <= 0.0)
+        ahead.iter().all(|&(j, x)| cheap(j, x)) && ahead.iter().all(|&(j, x)| self.limits.admits(&self.points[j], x, a, &self.hints[j]))
     }
 
     fn safe_after(&self, i: usize, st: &Step) -> bool {
@@ -1252,14 +1315,17 @@ impl JerkPass<'_> {
 /// The second-order backward pass: the maximum-velocity curve and the controllable sets
 /// K_i = [0, k_i] (0 is in every K_i: holding still is admissible). The motion stops at s_N
 /// (k_N = 0) unless `free_end`: then ṡ(S) may be up to the maximum-velocity curve there.
-fn controllable(limits: &Limits, points: &[PathPoint], mids: &[PathPoint], free_end: bool) -> Vec<f64> {
+///
+/// `hints` holds a spool hint per grid point, then per midpoint ([`Limits::admits`]).
+fn controllable(limits: &Limits, points: &[PathPoint], mids: &[PathPoint], hints: &[SpoolHint], free_end: bool) -> Vec<f64> {
     let n = points.len() - 1;
     let mut hint = 0.0;
     let mut guess = 0.0;
     let x_max: Vec<f64> = points
         .iter()
-        .map(|p| {
-            guess = limits.x_max(p, &mut hint, guess);
+        .zip(hints)
+        .map(|(p, h)| {
+            guess = limits.x_max(p, h, &mut hint, guess);
             guess
         })
         .collect();
@@ -1273,7 +1339,8 @@ fn controllable(limits: &Limits, points: &[PathPoint], mids: &[PathPoint], free_
         let ds = points[i + 1].s - p.s;
         let cap = |x: f64| (k[i + 1] - x) / (2.0 * ds);
         let q = &points[i + 1];
-        if limits.reaches(Span { p, m: &mids[i], q, ds }, x_max[i], cap(x_max[i]), &mut hint) {
+        let sp = Span { p, m: &mids[i], q, ds, hints: [&hints[i], &hints[n + 1 + i], &hints[i + 1]] };
+        if limits.reaches(sp, x_max[i], cap(x_max[i]), &mut hint) {
             k[i] = x_max[i];
             continue;
         }
@@ -1284,24 +1351,65 @@ fn controllable(limits: &Limits, points: &[PathPoint], mids: &[PathPoint], free_
         k[i] = if g0 <= 0.0 && g1 > 0.0 {
             feasible_edge(0.0, g0, x_max[i], g1, g)
         } else {
-            boundary(|x| limits.reaches(Span { p, m: &mids[i], q, ds }, x, cap(x), &mut hint), x_max[i], k[i + 1].min(x_max[i]))
+            boundary(|x| limits.reaches(sp, x, cap(x), &mut hint), x_max[i], k[i + 1].min(x_max[i]))
         };
     }
     k
 }
 
 /// The second-order forward pass from rest: the largest admissible u keeping x_{i+1} controllable.
-fn second_order_forward(limits: &Limits, points: &[PathPoint], mids: &[PathPoint], k: &[f64]) -> Result<TimeLaw> {
+fn second_order_forward(limits: &Limits, points: &[PathPoint], mids: &[PathPoint], hints: &[SpoolHint], k: &[f64]) -> Result<TimeLaw> {
     let n = points.len() - 1;
     let mut x = vec![0.0; n + 1];
     let mut hint = 0.0;
     for i in 0..n {
         let ds = points[i + 1].s - points[i].s;
         let cap = (k[i + 1] - x[i]) / (2.0 * ds);
-        let u = limits.largest_below(Span { p: &points[i], m: &mids[i], q: &points[i + 1], ds }, x[i], cap, &mut hint).unwrap_or(cap);
+        let sp = Span { p: &points[i], m: &mids[i], q: &points[i + 1], ds, hints: [&hints[i], &hints[n + 1 + i], &hints[i + 1]] };
+        let u = limits.largest_below(sp, x[i], cap, &mut hint).unwrap_or(cap);
         x[i + 1] = (x[i] + 2.0 * ds * u).clamp(0.0, k[i + 1]);
     }
     x[n] = 0.0;
     let s: Vec<f64> = points.iter().map(|p| p.s).collect();
     TimeLaw::from_grid(s, x).ok_or_else(|| Error::Infeasible { reason: "the path cannot be followed without stopping at some point (no admissible speed there)".into() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::machine::Machine;
+
+    #[test]
+    fn admits_gives_the_oracles_answer_whatever_its_hint() {
+        // Example 1's first knots at 5000 kg (the circuit and the tip-over margin both bind
+        // somewhere), with and without the continuity bound's state term: over a sweep of
+        // (ṡ², s̈), `admits` answers as `margin <= 0` from no hint, from the last solve's spools
+        // and from another point's.
+        let m = Machine::bundled().unwrap();
+        let p = crate::Preset::open("example1_pick_and_place", None).unwrap();
+        let joints = crate::validate(&m, &crate::PlanRequest { knots: p.knots, payload_kg: 5000.0, options: Default::default() }).unwrap().joints;
+        let chain = m.chain_with_payload(5000.0);
+        let tr = Trajectory::new(&joints, &vec![1.5; joints.len() - 1]);
+        let limits = Limits::Hydraulic { hyd: &m.hydraulics, chain: &chain, tip: Some((&m.stability, 0.1)) };
+        let stranger = no_hint();
+        let (mut yes, mut no) = (0, 0);
+        for k in 1..40 {
+            let s = tr.duration() * k as f64 / 40.0;
+            let plain = limits.point(&tr, s);
+            let bounded = PathPoint { jerk: Some(([2.0; 3], third_derivative(&tr, tr.locate(s).0, tr.locate(s).1))), ..plain };
+            for p in [plain, bounded] {
+                let hint = no_hint();
+                for xi in 0..12 {
+                    for ui in -6..=6 {
+                        let (x, u) = (0.05 * xi as f64 * xi as f64, 0.4 * ui as f64);
+                        let want = limits.margin(&p, x, u) <= 0.0;
+                        assert_eq!(limits.admits(&p, x, u, &hint), want, "s {s}, x {x}, u {u}");
+                        assert_eq!(limits.admits(&p, x, u, &stranger), want, "s {s}, x {x}, u {u}");
+                        if want { yes += 1 } else { no += 1 }
+                    }
+                }
+            }
+        }
+        assert!(yes > 100 && no > 100, "the sweep must cross the limits: {yes} admitted, {no} not");
+    }
 }
