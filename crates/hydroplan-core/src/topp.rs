@@ -784,7 +784,7 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
             })
         })
         .collect();
-    let mut pass = JerkPass { tr, pieces, quarters, limits, points: &points, mids: &mids, d3: &d3, k, bound: planned, v0_top, failed: std::cell::RefCell::new(Vec::new()), hints };
+    let mut pass = JerkPass { tr, pieces, quarters, limits, points: &points, mids: &mids, d3: &d3, k, bound: planned, v0_top, failed: std::cell::RefCell::new(Vec::new()), hints, last_top: std::cell::Cell::new(None), last_bottom: std::cell::Cell::new(None) };
     // (ṡ, s̈) at each grid point (the first step sets ṡ(0)); the steps; which took the largest
     // admissible μ; how often the pass got stuck at each point.
     let mut state = vec![(0.0, 0.0); n + 1];
@@ -892,6 +892,8 @@ const WORK_PER_POINT: usize = 12;
 const STUCK_LIMIT: u32 = 10;
 /// Share of |s̈| + ṡ/τ by which s̈ may change over one step where the jerk window allows more.
 const CAP_SHARE: f64 = 0.25;
+/// First step (in μ) by which [`JerkPass::extreme`] grows a bracket from the last answer.
+const BRACKET_STEP: f64 = 1.0 / 256.0;
 /// Bisection steps on μ for the largest admissible step (2⁻¹⁶ of [−1, 1]).
 const MU_BISECTIONS: usize = 16;
 /// Bisection steps on μ placing a ramp's start inside its first step.
@@ -1064,6 +1066,10 @@ struct JerkPass<'a> {
     /// Spool guesses of the oracle's points ([`Limits::admits`]): the N + 1 grid points, the N
     /// midpoints, then each step's two quarter points.
     hints: Vec<SpoolHint>,
+    /// The point and μ of the last largest and of the last smallest admissible step found
+    /// ([`JerkPass::extreme`]'s starting brackets).
+    last_top: std::cell::Cell<Option<(usize, f64)>>,
+    last_bottom: std::cell::Cell<Option<(usize, f64)>>,
 }
 
 impl JerkPass<'_> {
@@ -1183,27 +1189,52 @@ impl JerkPass<'_> {
     }
 
     /// The largest (`top`) or smallest admissible μ and its step (A2: the admissible μ form an
-    /// interval): the end of [−1, 1] if admissible, else an admissible μ among the held s̈ and
-    /// a list from that end inwards, then bisection towards that end (`iters` steps).
+    /// interval), to 2 · 2⁻`iters` of [−1, 1]: the end of [−1, 1] if admissible; else a bracket
+    /// from the last answer of the same kind (`top` or not) at the previous point, grown towards
+    /// the end — the law changes little from one grid step to the next, so the bracket is
+    /// narrow — or, where that one is not admissible, from the held s̈ and a list from the end
+    /// inwards; then bisection towards the end.
     fn extreme(&self, i: usize, v: f64, a: f64, top: bool, iters: usize) -> Option<(f64, Step)> {
         let end = if top { 1.0 } else { -1.0 };
         if let Ok(st) = self.eval(i, v, a, end) {
             return Some((end, st));
         }
-        let mut tries: Vec<f64> = self.flat(i, v, a).into_iter().collect();
-        // Just inside `end` first: where s⃛ at the ends is on the window's edge the jerk inside the
-        // step can leave it by a few per cent of its width.
-        tries.extend([0.99, 0.95, 0.9, 0.75, 0.5, 0.25, 0.0, -0.25, -0.5, -0.75, -0.9, -0.95, -0.99, -1.0].map(|m| m * end));
-        let (mu, st) = tries.into_iter().find_map(|mu| self.eval(i, v, a, mu).ok().map(|st| (mu, st)))?;
+        let last = if top { &self.last_top } else { &self.last_bottom };
+        let guess = last.get().filter(|&(j, mu)| j + 1 == i && mu.abs() < 1.0).and_then(|(_, mu)| self.eval(i, v, a, mu).ok().map(|st| (mu, st)));
+        let (mut ok, mut bad) = match guess {
+            Some(found) => {
+                // Grown towards the end in steps that quadruple.
+                let (mut ok, mut bad, mut d) = (found, end, BRACKET_STEP * end);
+                while (ok.0 + d - end) * end < 0.0 {
+                    match self.eval(i, v, a, ok.0 + d) {
+                        Ok(st) => ok = (ok.0 + d, st),
+                        Err(_) => {
+                            bad = ok.0 + d;
+                            break;
+                        }
+                    }
+                    d *= 4.0;
+                }
+                (ok, bad)
+            }
+            None => {
+                let mut tries: Vec<f64> = self.flat(i, v, a).into_iter().collect();
+                // Just inside `end` first: where s⃛ at the ends is on the window's edge the jerk
+                // inside the step can leave it by a few per cent of its width.
+                tries.extend([0.99, 0.95, 0.9, 0.75, 0.5, 0.25, 0.0, -0.25, -0.5, -0.75, -0.9, -0.95, -0.99, -1.0].map(|m| m * end));
+                (tries.into_iter().find_map(|mu| self.eval(i, v, a, mu).ok().map(|st| (mu, st)))?, end)
+            }
+        };
         // The admissible end nearest `end`: bisection between it and the admissible μ found.
-        let (mut ok, mut bad) = ((mu, st), end);
-        for _ in 0..iters {
+        let tol = 2.0 * 0.5f64.powi(iters as i32);
+        while (bad - ok.0).abs() > tol {
             let mid = 0.5 * (ok.0 + bad);
             match self.eval(i, v, a, mid) {
                 Ok(st) => ok = (mid, st),
                 Err(_) => bad = mid,
             }
         }
+        last.set(Some((i, ok.0)));
         Some(ok)
     }
 
