@@ -235,21 +235,29 @@ impl Limits<'_> {
     pub fn admits(&self, p: &PathPoint, x: f64, u: f64, hint: &SpoolHint) -> bool {
         let Limits::Hydraulic { hyd, .. } = self else { return self.margin(p, x, u) <= 0.0 };
         let sd = x.max(0.0).sqrt();
-        let reserve = if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 };
-        let (d, tipping) = self.hydraulic_demand(p, x, u);
-        let state = Self::with_jerk_state(p, tipping + reserve, sd, u);
-        if state.is_finite() && state > 0.0 {
+        // The jerk state term first: past it, the margin is past zero (or NaN) whatever the rest.
+        let jerk_state = p.jerk.map(|(b, d3)| jerk_state_margin(&p.state.vel, &p.state.acc, &d3, sd, u, &b));
+        if jerk_state.is_some_and(|m| m > 0.0) {
             return false;
         }
-        if hyd.margin_bound_applies() {
+        let with_state = |base: f64| match jerk_state {
+            Some(m) if !base.is_nan() => base.max(m),
+            _ => base,
+        };
+        let reserve = if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 };
+        let (d, tipping) = self.hydraulic_demand(p, x, u);
+        if tipping + reserve > 0.0 {
+            return false;
+        }
+        if hyd.margin_bound_applies() && !tipping.is_nan() {
             let guess = hint.get();
-            if guess.iter().all(|g| g.is_finite()) && hyd.margin_bound_unchecked(&d, &guess) + reserve < -1e-9 && state <= 0.0 {
+            if guess.iter().all(|g| g.is_finite()) && hyd.margin_bound_unchecked(&d, &guess) + reserve < -1e-9 {
                 return true;
             }
         }
         let (m, spools) = hyd.margin_with_spools(&d);
         hint.set(spools);
-        Self::with_jerk_state(p, m.max(tipping) + reserve, sd, u) <= 0.0
+        with_state(m.max(tipping) + reserve) <= 0.0
     }
 
     /// Box mode, closed form: the admissible u interval at x, or `None` if empty.
