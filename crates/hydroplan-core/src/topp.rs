@@ -792,7 +792,7 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
             })
         })
         .collect();
-    let mut pass = JerkPass { tr, pieces, quarters, limits, points: &points, mids: &mids, d3: &d3, k, bound: planned, v0_top, failed: std::cell::RefCell::new(Vec::new()), hints, last_top: std::cell::Cell::new(None), last_bottom: std::cell::Cell::new(None) };
+    let mut pass = JerkPass { tr, pieces, quarters, limits, points: &points, mids: &mids, d3: &d3, k, bound: planned, v0_top, failed: std::cell::RefCell::new(Vec::new()), hints, last_top: std::cell::Cell::new(None), last_bottom: std::cell::Cell::new(None), extremes: (0..n).map(|_| std::cell::Cell::new([None; 2])).collect() };
     // (ṡ, s̈) at each grid point (the first step sets ṡ(0)); the steps; which took the largest
     // admissible μ; how often the pass got stuck at each point.
     let mut state = vec![(0.0, 0.0); n + 1];
@@ -1078,7 +1078,13 @@ struct JerkPass<'a> {
     /// ([`JerkPass::extreme`]'s starting brackets).
     last_top: std::cell::Cell<Option<(usize, f64)>>,
     last_bottom: std::cell::Cell<Option<(usize, f64)>>,
+    /// Per grid point, the last largest and smallest admissible steps [`JerkPass::extreme_at`]
+    /// found there, with the (ṡ, s̈, k_{i+1}) they were found at.
+    extremes: Vec<std::cell::Cell<[Option<(Extremes, Option<(f64, Step)>)>; 2]>>,
 }
+
+/// The inputs a kept [`JerkPass::extreme`] answer was found at: ṡ, s̈ and K's bound ahead.
+type Extremes = (f64, f64, f64);
 
 impl JerkPass<'_> {
     /// The jerk bound at path point `p` (θ''' = `d3`) at (ṡ, s̈, s⃛): `Ok`, or which side it leaves.
@@ -1246,6 +1252,25 @@ impl JerkPass<'_> {
         Some(ok)
     }
 
+    /// The forward pass's [`JerkPass::extreme`] at point i, kept per point: a pass that backs up
+    /// to i comes back in the same state, and while K_{i+1} (the only bound a step's check reads
+    /// that backing up changes) is as it was, the answer is too.
+    fn extreme_at(&self, i: usize, v: f64, a: f64, top: bool) -> Option<(f64, Step)> {
+        let key = (v, a, self.k[i + 1]);
+        let cache = &self.extremes[i];
+        let slot = usize::from(!top);
+        if let Some((k, found)) = cache.get()[slot]
+            && k == key
+        {
+            return found;
+        }
+        let found = self.extreme(i, v, a, top, MU_BISECTIONS);
+        let mut c = cache.get();
+        c[slot] = Some((key, found));
+        cache.set(c);
+        found
+    }
+
     /// Whether, from point i at (v, a), ramping s̈ down at the full bound step after step (or,
     /// where a lower limit stops that, the lowest admissible step) reaches a settled state before
     /// it meets a limit no step meets: ṡ² within K_i, s̈ no larger than the slope of K's bound
@@ -1310,14 +1335,14 @@ impl JerkPass<'_> {
     /// else the ramp down (placed by bisection after a greedy step). `None`: back up. The flag
     /// says whether the largest admissible μ was taken.
     fn step(&self, i: usize, v: f64, a: f64, after_greedy: bool) -> Option<(Step, bool)> {
-        let Some(hi) = self.extreme(i, v, a, true, MU_BISECTIONS) else {
+        let Some(hi) = self.extreme_at(i, v, a, true) else {
             self.failed.replace(vec![(i, v * v)]);
             return None;
         };
         if self.safe_after(i, &hi.1) {
             return Some((hi.1, true));
         }
-        let mut lo = self.extreme(i, v, a, false, MU_BISECTIONS)?;
+        let mut lo = self.extreme_at(i, v, a, false)?;
         if i == 0 && !self.safe_after(0, &lo.1) {
             // The first step's μ spans s̈ geometrically, down to no motion to speak of: the
             // safe ones lie below the largest admissible, found by stepping down from it.
