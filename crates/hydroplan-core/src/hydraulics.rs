@@ -765,6 +765,30 @@ impl Hydraulics {
         bound().filter(|m| !m.is_nan()).unwrap_or(f64::INFINITY)
     }
 
+    /// A lower bound on [`Hydraulics::margin`] without solving any valve, where
+    /// [`Hydraulics::margin_bound_applies`] holds (else −∞). A moving actuator's inlet needs at
+    /// least P_load + (A_o/A_i) P_tank (eqs. 3.21, 3.45, the outlet at tank) and its valve's
+    /// supply at least that; a still one's line holds its holding pressure, and its valve's
+    /// supply is at least the pressure downstream of it (tank, or the stick valve's supply for
+    /// the swing valve, Fig. 3.12). The pumps then deliver no more than f at the sum of those
+    /// (f never rises with pressure). Above zero it proves a demand infeasible: a speed far past
+    /// the limits costs one pass over the demands instead of a solve.
+    pub fn margin_floor(&self, d: &CircuitDemand) -> f64 {
+        if !self.margin_bound_applies() {
+            return f64::NEG_INFINITY;
+        }
+        let pt = self.p_tank;
+        let moving = |x: &Demand| x.moving && x.q_in > 0.0;
+        let line = |x: &Demand| if moving(x) { (x.p_load + x.area_ratio * pt).max(pt) } else { x.p_hold };
+        let supply = |x: &Demand, down: f64| if moving(x) { line(x) } else { down };
+        let stick = supply(&d[2], pt);
+        let (p1, p2) = (supply(&d[1], pt), supply(&d[0], stick));
+        let relief = (line(&d[1]).max(line(&d[2])).max(p1).max(p2).max(stick) / self.main_relief).max(line(&d[0]) / self.swing.relief) - 1.0;
+        let flow = Self::flow_needed(d) / self.pump.flow(p1 + p2) - 1.0;
+        let floor = flow.max(relief);
+        if floor.is_nan() { f64::NEG_INFINITY } else { floor }
+    }
+
     /// [`Hydraulics::margin_in`] with the valve states it solved.
     fn margin_and_valves(&self, d: &CircuitDemand, mode: Mode) -> (f64, [ValveState; 3]) {
         let q_need = Self::need(d, mode);
@@ -1247,6 +1271,35 @@ mod tests {
             }
         }
         assert!(feasible > 100 && proved * 10 >= feasible * 9, "{proved} of {feasible} proved feasible");
+    }
+
+    #[test]
+    fn margin_floor_never_rises_above_the_margin_and_proves_far_demands_infeasible() {
+        // Random demands, from slow to far past the pumps' flow: the floor is a lower bound of
+        // the solved margin, and it proves most demands with a margin above 1 infeasible.
+        let m = crate::machine::Machine::bundled().unwrap();
+        let h = &m.hydraulics;
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut far, mut proved, mut feasible) = (0, 0, 0);
+        for _ in 0..4000 {
+            let (q1, q2) = (-0.4 + 1.0 * rnd(), -2.5 + 1.8 * rnd());
+            let scale = 4.0 * rnd();
+            let qd = [0.6 * rnd() - 0.3, 0.5 * rnd() - 0.25, 0.8 * rnd() - 0.4].map(|v: f64| if v.abs() < 0.02 { 0.0 } else { scale * v });
+            let t = [8e4 * rnd() - 4e4, 4e5 * rnd() - 1e5, 2e5 * rnd() - 1.5e5].map(|v| scale * v);
+            let d = [h.swing.demand(qd[0], t[0], h.p_tank), h.boom.demand(q1, qd[1], t[1], h.p_tank), h.stick.demand(q2, qd[2], t[2], h.p_tank)];
+            let (exact, floor) = (h.margin(&d), h.margin_floor(&d));
+            assert!(floor <= exact + 1e-12 * (1.0 + exact.abs()), "floor {floor} above margin {exact}");
+            feasible += usize::from(exact <= 0.0);
+            if exact > 1.0 {
+                far += 1;
+                proved += usize::from(floor > 0.0);
+            }
+        }
+        assert!(feasible > 100 && far > 100 && proved * 2 >= far, "{proved} of {far} proved infeasible ({feasible} feasible)");
     }
 
     #[test]

@@ -255,6 +255,9 @@ impl Limits<'_> {
                 return true;
             }
         }
+        if hyd.margin_floor(&d) + reserve > 0.0 {
+            return false;
+        }
         let (m, spools) = hyd.margin_with_spools(&d);
         hint.set(spools);
         with_state(m.max(tipping) + reserve) <= 0.0
