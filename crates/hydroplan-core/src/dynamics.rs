@@ -88,9 +88,17 @@ fn mul(m: &Matrix3<f64>, v: V3) -> V3 {
     std::array::from_fn(|r| m[(r, 0)] * v[0] + m[(r, 1)] * v[1] + m[(r, 2)] * v[2])
 }
 
-/// Mᵀ v.
-fn mul_t(m: &Matrix3<f64>, v: V3) -> V3 {
-    std::array::from_fn(|c| m[(0, c)] * v[0] + m[(1, c)] * v[1] + m[(2, c)] * v[2])
+/// A 3×3 matrix as its rows (the split recursion's arithmetic).
+type M3 = [V3; 3];
+
+/// R v, R by rows.
+fn mul3(r: &M3, v: V3) -> V3 {
+    [dot(r[0], v), dot(r[1], v), dot(r[2], v)]
+}
+
+/// Rᵀ v, R by rows.
+fn mul3_t(r: &M3, v: V3) -> V3 {
+    add(add(scale(r[0], v[0]), scale(r[1], v[1])), scale(r[2], v[2]))
 }
 
 /// One revolute joint of the chain: its fixed placement in the parent link and its axis.
@@ -270,19 +278,44 @@ impl Chain {
         self.split_with_base(q, qd, qdd).0
     }
 
+    /// [`Chain::link_transforms`] on plain arrays (rotations by rows): the same numbers to the
+    /// bit, the joint rotation's matrix written out from its quaternion (cos q/2, a sin q/2) as
+    /// nalgebra's `to_rotation_matrix` forms it, for a joint placed without rotation (every
+    /// joint of the bundled URDF); a rotated placement goes through nalgebra.
+    fn link_rotations(&self, q: &Joints) -> ([M3; 3], [V3; 3]) {
+        ([self.joint_rotation(0, q[0]), self.joint_rotation(1, q[1]), self.joint_rotation(2, q[2])], std::array::from_fn(|i| self.joints[i].parent_from_joint.translation.vector.into()))
+    }
+
+    /// The rotation of [`Chain::link_rotations`] of joint `i` at angle q.
+    #[inline(always)]
+    fn joint_rotation(&self, i: usize, q: f64) -> M3 {
+        let j = &self.joints[i];
+        if j.parent_from_joint.rotation != UnitQuaternion::identity() {
+            let about_axis = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), q);
+            let r = (j.parent_from_joint.rotation * about_axis).to_rotation_matrix().into_inner();
+            return std::array::from_fn(|row| std::array::from_fn(|col| r[(row, col)]));
+        }
+        let (s, w) = (q / 2.0).sin_cos();
+        let [i, j, k] = [j.axis.x * s, j.axis.y * s, j.axis.z * s];
+        let (ww, ii, jj, kk) = (w * w, i * i, j * j, k * k);
+        let (ij, wk, wj, ik, jk, wi) = (i * j * 2.0, w * k * 2.0, w * j * 2.0, i * k * 2.0, j * k * 2.0, w * i * 2.0);
+        [[ww + ii - jj - kk, ij - wk, wj + ik], [wk + ij, ww - ii + jj - kk, jk - wi], [ik - wj, wi + jk, ww - ii - jj + kk]]
+    }
+
     /// [`Chain::inverse_dynamics_split`] and [`Chain::base_wrench_split`] from the same two
     /// recursions: ((M θ̈ + C, G), (dynamic wrench, static wrench)).
     ///
     /// The planner's hot path (every sample of every candidate timing): both recursions run
     /// side by side on plain arrays, the motion one without gravity (the base at rest, so the
     /// first link's outward terms are its own joint's alone), the static one with nothing but
-    /// gravity, sharing the link transforms.
+    /// gravity, sharing the link rotations. The same sums in the same order as
+    /// [`Chain::newton_euler_full`], so the same numbers to the bit (a test holds them so): the
+    /// planner's search turns on comparisons of candidate times, and the rounding of a
+    /// reordered sum changes which way some go.
     pub fn split_with_base(&self, q: &Joints, qd: &Joints, qdd: &Joints) -> ((Joints, Joints), (Wrench, Wrench)) {
         const N: usize = 3;
         debug_assert_eq!(self.joints.len(), N);
-        let tf = self.link_transforms(q);
-        let rot: [Matrix3<f64>; N] = std::array::from_fn(|i| tf[i].0);
-        let pos: [V3; N] = std::array::from_fn(|i| tf[i].1.into());
+        let (rot, pos) = self.link_rotations(q);
         let axis: [V3; N] = std::array::from_fn(|i| self.joints[i].axis.into());
         // Outward: angular velocity, angular and linear acceleration of each link (own frame).
         let mut w = [[0.0; 3]; N];
@@ -291,15 +324,15 @@ impl Chain {
         let mut vd_static = [[0.0; 3]; N];
         w[0] = scale(axis[0], qd[0]);
         wd[0] = scale(axis[0], qdd[0]);
-        vd_static[0] = mul_t(&rot[0], scale(self.gravity.into(), -1.0));
+        vd_static[0] = mul3_t(&rot[0], scale(self.gravity.into(), -1.0));
         for i in 1..N {
             let (r, p, a) = (&rot[i], pos[i], axis[i]);
-            let w_in = mul_t(r, w[i - 1]);
+            let w_in = mul3_t(r, w[i - 1]);
             let aq = scale(a, qd[i]);
             w[i] = add(w_in, aq);
-            wd[i] = add(add(mul_t(r, wd[i - 1]), cross(w_in, aq)), scale(a, qdd[i]));
-            vd[i] = mul_t(r, add(add(vd[i - 1], cross(wd[i - 1], p)), cross(w[i - 1], cross(w[i - 1], p))));
-            vd_static[i] = mul_t(r, vd_static[i - 1]);
+            wd[i] = add(add(mul3_t(r, wd[i - 1]), cross(w_in, aq)), scale(a, qdd[i]));
+            vd[i] = mul3_t(r, add(add(vd[i - 1], cross(wd[i - 1], p)), cross(w[i - 1], cross(w[i - 1], p))));
+            vd_static[i] = mul3_t(r, vd_static[i - 1]);
         }
         // Inward: forces and moments from the tip, both recursions.
         let (mut tau, mut tau_static) = ([0.0; N], [0.0; N]);
@@ -316,11 +349,11 @@ impl Chain {
             let (f, n, fs, ns);
             if i + 1 < N {
                 let (r, p) = (&rot[i + 1], pos[i + 1]);
-                let (rf, rfs) = (mul(r, f_c), mul(r, fs_c));
+                let (rf, rfs) = (mul3(r, f_c), mul3(r, fs_c));
                 f = add(rf, f_i);
-                n = add(add(add(n_i, mul(r, n_c)), cross(com, f_i)), cross(p, rf));
+                n = add(add(add(n_i, mul3(r, n_c)), cross(com, f_i)), cross(p, rf));
                 fs = add(rfs, fs_i);
-                ns = add(add(mul(r, ns_c), cross(com, fs_i)), cross(p, rfs));
+                ns = add(add(mul3(r, ns_c), cross(com, fs_i)), cross(p, rfs));
             } else {
                 (f, n, fs, ns) = (f_i, add(n_i, cross(com, f_i)), fs_i, cross(com, fs_i));
             }
@@ -330,8 +363,8 @@ impl Chain {
         }
         // The base's reaction on link 0 at its joint, as the opposite wrench on the base.
         let base = |f: V3, n: V3| {
-            let force = scale(mul(&rot[0], f), -1.0);
-            Wrench { force: force.into(), moment: (Vector3::from(scale(mul(&rot[0], n), -1.0)) + Vector3::from(cross(pos[0], force))) }
+            let force = scale(mul3(&rot[0], f), -1.0);
+            Wrench { force: force.into(), moment: (Vector3::from(scale(mul3(&rot[0], n), -1.0)) + Vector3::from(cross(pos[0], force))) }
         };
         ((tau, tau_static), (base(f_c, n_c), base(fs_c, ns_c)))
     }
@@ -628,22 +661,33 @@ mod tests {
 
     #[test]
     fn split_recursion_gives_the_numbers_of_the_nalgebra_recursions_to_the_bit() {
-        let c = chain().with_point_mass(700.0, "end_effector").unwrap();
+        // Against the general recursions (gravity off, and at rest under gravity) on random
+        // states, bit for bit; also with the joints placed at a tilt, which the bundled URDF
+        // never does (the rotated-placement branch of the link rotations).
+        let upright = chain().with_point_mass(700.0, "end_effector").unwrap();
+        let mut tilted = upright.clone();
+        for (i, j) in tilted.joints.iter_mut().enumerate() {
+            j.parent_from_joint.rotation = UnitQuaternion::from_euler_angles(0.3 * i as f64 - 0.2, 0.1, -0.4 + 0.25 * i as f64);
+        }
         let mut seed = 7u64;
         let mut rnd = move || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
         };
-        for _ in 0..2000 {
-            let (q, qd, qdd) = ([rnd(), rnd(), rnd()], [rnd(), rnd(), rnd()], [rnd(), rnd(), rnd()]);
-            let tf = c.link_transforms(&q);
-            for (i, (r, p)) in tf.iter().enumerate() {
-                let iso = c.parent_from_child(i, q[i]);
-                assert_eq!((*r, *p), (iso.rotation.to_rotation_matrix().into_inner(), iso.translation.vector));
+        for c in [&upright, &tilted] {
+            for _ in 0..2000 {
+                let (q, qd, qdd) = ([rnd(), rnd(), rnd()], [rnd(), rnd(), rnd()], [rnd(), rnd(), rnd()]);
+                let (rot, pos) = c.link_rotations(&q);
+                let tf = c.link_transforms(&q);
+                for i in 0..3 {
+                    let iso = c.parent_from_child(i, q[i]);
+                    assert_eq!((tf[i].0, tf[i].1), (iso.rotation.to_rotation_matrix().into_inner(), iso.translation.vector));
+                    assert_eq!((Matrix3::from_fn(|r, k| rot[i][r][k]), Vector3::from(pos[i])), (tf[i].0, tf[i].1));
+                }
+                let (dynamic, gravity) = (c.newton_euler_full(&tf, &qd, &qdd, 0.0), c.newton_euler_static(&tf));
+                let reference = ((dynamic.0, gravity.0), (c.base_wrench_from(&tf, &dynamic), c.base_wrench_from(&tf, &gravity)));
+                assert_eq!(c.split_with_base(&q, &qd, &qdd), reference);
             }
-            let (dynamic, gravity) = (c.newton_euler_full(&tf, &qd, &qdd, 0.0), c.newton_euler_static(&tf));
-            let reference = ((dynamic.0, gravity.0), (c.base_wrench_from(&tf, &dynamic), c.base_wrench_from(&tf, &gravity)));
-            assert_eq!(c.split_with_base(&q, &qd, &qdd), reference);
         }
     }
 
