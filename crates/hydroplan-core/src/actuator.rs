@@ -46,6 +46,7 @@ pub struct Cylinder {
 
 impl Cylinder {
     /// Pin-to-pin length l(θ), eq. (2.5).
+    #[inline]
     pub fn length(&self, theta: f64) -> f64 {
         let d = self.delta1 + self.delta2;
         (self.lp * self.lp + self.lr * self.lr + 2.0 * self.lp * self.lr * (theta + d).cos()).sqrt()
@@ -57,6 +58,7 @@ impl Cylinder {
     }
 
     /// J(θ) = dX/dθ, eq. (2.8) (m/rad).
+    #[inline]
     pub fn jacobian(&self, theta: f64) -> f64 {
         let d = self.delta1 + self.delta2;
         -self.lp * self.lr * (theta + d).sin() / self.length(theta)
@@ -76,12 +78,14 @@ impl Cylinder {
     }
 
     /// The inflow Q_i of [`Cylinder::demand_with_jacobian`] alone (it needs no torque).
+    #[inline]
     pub fn inflow_with_jacobian(&self, j: f64, theta_dot: f64) -> f64 {
         let x_dot = j * theta_dot;
         if x_dot >= 0.0 { x_dot * self.area_cap } else { -x_dot * self.area_rod }
     }
 
     /// [`Cylinder::demand`] with J(θ) already known (it does not change with the time scale).
+    #[inline]
     pub fn demand_with_jacobian(&self, j: f64, theta_dot: f64, torque: f64, p_tank: f64) -> Demand {
         let x_dot = j * theta_dot; // eq. (2.7)
         let force = torque / j; // eq. (2.3): force along extension
@@ -122,11 +126,13 @@ pub struct SwingMotor {
 
 impl SwingMotor {
     /// Motor flow Q = D_m n |θ̇| (eqs. 2.18, 2.21): the inflow of [`SwingMotor::demand`].
+    #[inline]
     pub fn inflow(&self, theta_dot: f64) -> f64 {
         self.displacement * self.gear_ratio * theta_dot.abs()
     }
 
     /// Motor flow Q = D_m n θ̇ (eqs. 2.18, 2.21) and the pressure rise τ/D_m with τ = T/n (2.19, 2.20).
+    #[inline]
     pub fn demand(&self, theta_dot: f64, torque: f64, p_tank: f64) -> Demand {
         let q = self.inflow(theta_dot);
         let tau = torque / self.gear_ratio;

@@ -52,6 +52,7 @@ impl Table {
     }
 
     /// Linear interpolation, clamped outside the table.
+    #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         let n = self.x.len();
         if x <= self.x[0] {
@@ -91,6 +92,7 @@ pub struct PumpCurve {
 
 impl PumpCurve {
     /// Available flow of each pump at pressure sum `p_sum` (Pa), eq. (3.23).
+    #[inline]
     pub fn flow(&self, p_sum: f64) -> f64 {
         self.table.eval(p_sum)
     }
@@ -687,6 +689,7 @@ impl Hydraulics {
     }
 
     /// Flow each pump must deliver for the desired motion: max(Q_bo, Q_sw + Q_st).
+    #[inline]
     pub fn flow_needed(d: &CircuitDemand) -> f64 {
         d[1].q_in.max(d[0].q_in + d[2].q_in)
     }

@@ -50,6 +50,7 @@ pub fn scaled_state(s: &JointState, u: f64) -> JointState {
 
 impl PreparedSample {
     /// Joint torques at speed factor u: u² (M θ'' + C) + G.
+    #[inline]
     pub fn torque(&self, u: f64) -> Joints {
         std::array::from_fn(|j| u * u * self.t_dyn[j] + self.t_grav[j])
     }
@@ -75,6 +76,7 @@ impl PreparedSample {
     }
 
     /// What the three actuators ask of the circuit at speed factor u (eqs. 2.3, 2.7, 2.18–2.25).
+    #[inline]
     pub fn demand(&self, hyd: &Hydraulics, u: f64) -> CircuitDemand {
         let t = self.torque(u);
         let qd = self.state.vel.map(|v| v * u);
@@ -100,12 +102,14 @@ pub struct HoldViolation {
 }
 
 /// J(θ) of the boom and stick cylinders at state `s`, eq. (2.8).
+#[inline]
 pub fn cylinder_jacobians(hyd: &Hydraulics, s: &JointState) -> [f64; 2] {
     [hyd.boom.jacobian(s.pos[1]), hyd.stick.jacobian(s.pos[2])]
 }
 
 /// The flow each pump must deliver at sample state `s` at unit speed, Q_need(1) of
 /// [`Hydraulics::flow_need`]: flows need no torques, so no dynamics either.
+#[inline]
 pub fn unit_flow_need(hyd: &Hydraulics, s: &JointState, jacobians: [f64; 2]) -> f64 {
     let q_in = [hyd.swing.inflow(s.vel[0]), hyd.boom.inflow_with_jacobian(jacobians[0], s.vel[1]), hyd.stick.inflow_with_jacobian(jacobians[1], s.vel[2])];
     hyd.flow_need(&q_in.map(|q_in| crate::actuator::Demand { q_in, ..Default::default() }))
