@@ -40,8 +40,9 @@ fn main() {
     let limits = Limits::Hydraulic { hyd, chain: &chain, tip: Some((&m.stability, 0.1)) };
     let grid = topp::refined_grid(first.trajectory.duration(), 200);
     let jerk = m.joint_jerk_limit;
-    let t_topp = time(n / 20 + 1, || topp::parameterize_jerk_on(&first.trajectory, &limits, &grid, jerk.as_ref()).unwrap());
+    let jerk_grid = topp::jerk_grid(first.trajectory.duration(), 200);
+    let t_topp = time(n / 20 + 1, || topp::parameterize_jerk_on(&first.trajectory, &limits, &jerk_grid, jerk.as_ref()).unwrap());
     let t_topp0 = time(n / 20 + 1, || topp::parameterize_jerk_on(&first.trajectory, &limits, &grid, None).unwrap());
-    println!("topp grid 200 ({} points): jerk {t_topp:.0} µs, no jerk {t_topp0:.0} µs", grid.len());
+    println!("topp grid 200 ({} points, {} with the jerk bound): jerk {t_topp:.0} µs, no jerk {t_topp0:.0} µs", grid.len(), jerk_grid.len());
     println!("plan: {} evaluations, {:.1} ms", first.evaluations(), first.planning_ms);
 }

@@ -1157,7 +1157,7 @@ fn optimal_law(chain: &Chain, tr: &Trajectory, limits: &Limits, opts: &PlanOptio
             // the jerk bound: 7.451 → 7.421 s at 0 kg, active share 41 → 95 %).
             // With the jerk bound, only where a sample leaves the limits: the law is off the
             // circuit's limits where the bound holds it, and following them there is not wanted.
-            let mut grid = topp::refined_grid(tr.duration(), opts.grid);
+            let mut grid = if jerk.is_some() { topp::jerk_grid(tr.duration(), opts.grid) } else { topp::refined_grid(tr.duration(), opts.grid) };
             let mut law = topp::parameterize_jerk_on(tr, limits, &grid, jerk).ok()?;
             for _ in 0..if jerk.is_some() { JERK_REFINE_ROUNDS } else { REFINE_ROUNDS } {
                 // The jerk-bounded law's grid has the spline's knots added.
