@@ -736,17 +736,18 @@ pub fn parameterize_on(tr: &Trajectory, limits: &Limits, grid: &[f64]) -> Result
 ///   [`jerk_state_margin`]) at its end, midpoint and quarter points, ṡ² stays in K_{i+1}
 ///   (necessary, not sufficient, with s̈ continuous), and it brakes no harder than the s⃛ allowed
 ///   can end before the motion stops (s̈ < 0 needs ṡ ≥ s̈² / 2 s⃛_max);
-/// - the pass takes the largest admissible μ (bisection, as TOPP-RA takes the largest u) if its
+/// - the pass takes the largest admissible μ (bisection from a bracket around the last step's,
+///   as TOPP-RA takes the largest u) if its
 ///   end state is safe: ramping s̈ down from it at the full bound (μ = −1, or the lowest
 ///   admissible μ where a lower limit stops that) reaches a settled state — one that could hold
-///   its s̈ for a dozen grid points within K, the oracle and the jerk bound — before a point where
+///   its s̈ for eight grid points within K, the oracle and the jerk bound — before a point where
 ///   no step is admissible: a third-order counterpart of TOPP-RA's controllability test.
 ///   Otherwise it ramps down (the lowest admissible μ), the ramp's start placed inside the first
 ///   such step by bisection on μ;
 /// - the look-ahead is a heuristic: where it fails after all, the states it passed were too fast,
 ///   so K's bounds along its path are lowered below them (0.5 % of ṡ² where it failed, doubling
 ///   where that point fails again) and the pass goes back to its last greedy step. On Example 1
-///   that happens 100–230 times over some 350 steps. A pass that takes more than 12 N steps in
+///   that happens 76–108 times over some 280 steps (0–5000 kg). A pass that takes more than 12 N steps in
 ///   all, or lowers one bound more than 10 times, gives up rather than crawl (`Err`); on 105
 ///   random plannable cases (`tests/common/random_case.rs`) 2 did.
 ///
@@ -922,11 +923,11 @@ const BRACKET_STEP: f64 = 1.0 / 256.0;
 /// Bisection steps on μ for the largest admissible step (2⁻¹⁶ of [−1, 1]).
 const MU_BISECTIONS: usize = 16;
 /// Bisection steps on μ placing a ramp's start inside its first step.
-const RAMP_BISECTIONS: usize = 6;
+const RAMP_BISECTIONS: usize = 3;
 /// Bisection steps on μ where the look-ahead follows a lower limit.
 const LOOKAHEAD_BISECTIONS: usize = 8;
 /// Grid points ahead over which a look-ahead's state must be holdable to count as settled.
-const SETTLE_STEPS: usize = 12;
+const SETTLE_STEPS: usize = 8;
 /// Steps a braking look-ahead runs before it counts as safe.
 const LOOKAHEAD_STEPS: usize = 400;
 
