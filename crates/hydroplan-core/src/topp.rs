@@ -919,7 +919,7 @@ const STUCK_LIMIT: u32 = 10;
 /// Share of |s̈| + ṡ/τ by which s̈ may change over one step where the jerk window allows more.
 const CAP_SHARE: f64 = 0.25;
 /// First step (in μ) by which [`JerkPass::extreme`] grows a bracket from the last answer.
-const BRACKET_STEP: f64 = 1.0 / 256.0;
+const BRACKET_STEP: f64 = 1.0 / 1024.0;
 /// Bisection steps on μ for the largest admissible step (2⁻¹⁶ of [−1, 1]).
 const MU_BISECTIONS: usize = 16;
 /// Bisection steps on μ placing a ramp's start inside its first step.
