@@ -139,7 +139,7 @@ struct PlanArgs {
     /// Timing of the reported motion: optimal (time-optimal along the spline) or constant (λ).
     #[arg(long, value_enum, default_value_t = TimingArg::Optimal)]
     timing: TimingArg,
-    /// Search over the intervals: default (restarts until no gain) or simplex (the thesis's).
+    /// Search over the intervals: default (restarts while a run gains 1 % of the time) or simplex (the thesis's).
     #[arg(long, value_enum, default_value_t = SearchArg::Default)]
     search: SearchArg,
     /// Plan the spline with these intervals h_i (s), one per pair of knots; skips the search.

@@ -1,6 +1,7 @@
 //! The long random-path run: N random reachable paths (3–12 knots, payload 0–5000 kg, random
 //! valid options; see `tests/common/random_case.rs`), each plan checked independently from its
-//! exports. Prints the count, the error kinds seen, every failure and panic, and the time.
+//! exports. Prints the count, the error kinds seen, how many jerk-bounded optimal timings fell
+//! back to the constant scaling, every failure and panic, and the time.
 //!
 //! `cargo run -p hydroplan-core --release --example random_paths_long -- 10000 [seed]`
 
@@ -11,7 +12,7 @@ use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 
-use hydroplan_core::{LambdaMethod, Machine, Progress, plan};
+use hydroplan_core::{JerkLimit, LambdaMethod, Machine, Progress, Timing, plan};
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use random_case::{case, check_error, check_plan, error_kind, expected_error};
@@ -30,6 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
     let mut failures = Vec::new();
     let (mut min_k, mut max_ratio, mut over_relief, mut max_margin) = (f64::INFINITY, 0.0f64, 0usize, f64::NEG_INFINITY);
+    let mut jerk_fallbacks = 0usize;
     let started = Instant::now();
     for i in 0..n {
         let c = strategy.new_tree(&mut runner).map_err(|e| e.to_string())?.current();
@@ -41,6 +43,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "panic".to_string()
             }
             Ok(Ok(p)) => match check_plan(&machine, &req, &p) {
+                // The optimal timing under a jerk bound that fell back to the constant scaling.
+                Ok(_) if jerk_bounded(&machine, &p) == Some(false) => {
+                    jerk_fallbacks += 1;
+                    "ok (constant-scaling fallback of the jerk-bounded timing)".to_string()
+                }
                 Ok(x) if c.options.lambda == LambdaMethod::Exact => {
                     (min_k, max_ratio, max_margin) = (min_k.min(x.min_k), max_ratio.max(x.max_relief_ratio), max_margin.max(x.max_margin));
                     over_relief += usize::from(x.max_relief_ratio > 1.0);
@@ -72,9 +79,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  {k}: {v}");
     }
     println!("exact-λ plans: smallest k {min_k:.9}; largest model margin {max_margin:.2e}; highest reported line pressure / relief {max_ratio:.9} ({over_relief} plans above 1)");
+    println!("jerk-bounded optimal timings that fell back to the constant scaling: {jerk_fallbacks} of {}", outcomes.iter().filter(|(k, _)| k.starts_with("ok")).map(|(_, v)| v).sum::<usize>());
     println!("failures: {}", failures.len());
     for f in &failures {
         println!("  {f}");
     }
     if failures.is_empty() { Ok(()) } else { Err(format!("{} failures", failures.len()).into()) }
+}
+
+/// Whether a plan's timing law is the jerk-bounded one, where the plan asked for the optimal
+/// timing under a jerk bound (hydraulic limits, a bound given or the machine's); `None` otherwise.
+fn jerk_bounded(machine: &Machine, p: &hydroplan_core::Plan) -> Option<bool> {
+    let o = &p.options;
+    let bounded = match o.jerk_limit {
+        JerkLimit::Off => false,
+        JerkLimit::Value(_) => true,
+        JerkLimit::Machine => machine.joint_jerk_limit.is_some(),
+    };
+    (o.timing == Timing::Optimal && o.box_limits.is_none() && bounded).then(|| p.timing_law().is_jerk_bounded())
 }
