@@ -314,17 +314,23 @@ impl ArmGeometry {
     /// the last of `samples` (time and state, sorted by time); `state_at` evaluates the motion
     /// anywhere, for the spans the sweep bound cannot clear. Returns the first contact.
     pub fn check_motion(&self, machine: &Machine, cell: &Cell, margin_m: f64, samples: &[(f64, JointState)], state_at: &dyn Fn(f64) -> JointState) -> Option<Contact> {
-        let clear = |q: &Joints| self.clearance(machine, cell, q);
-        let mut prev: Option<(f64, JointState, Option<Clearance>)> = None;
-        for &(t, s) in samples {
-            let c = clear(&s.pos);
-            if let Some(c) = &c
+        let measured: Vec<(f64, JointState, Option<Clearance>)> = samples.iter().map(|&(t, s)| (t, s, self.clearance(machine, cell, &s.pos))).collect();
+        self.check_measured_motion(machine, cell, margin_m, &measured, state_at)
+    }
+
+    /// [`ArmGeometry::check_motion`] on samples whose clearances ([`ArmGeometry::clearance`])
+    /// are already known (a caller that reports them measures each sample once).
+    pub fn check_measured_motion(&self, machine: &Machine, cell: &Cell, margin_m: f64, samples: &[(f64, JointState, Option<Clearance>)], state_at: &dyn Fn(f64) -> JointState) -> Option<Contact> {
+        let mut prev: Option<(f64, JointState, Option<&Clearance>)> = None;
+        for (t, s, c) in samples {
+            let (t, s, c) = (*t, *s, c.as_ref());
+            if let Some(c) = c
                 && c.distance_m < margin_m
             {
                 return Some(Contact { t, clearance: c.clone() });
             }
             if let Some((t0, s0, c0)) = prev.take()
-                && let Some(hit) = self.check_span(machine, cell, margin_m, (t0, s0, c0.map_or(f64::INFINITY, |c| c.distance_m)), (t, s, c.as_ref().map_or(f64::INFINITY, |c| c.distance_m)), state_at, 0)
+                && let Some(hit) = self.check_span(machine, cell, margin_m, (t0, s0, c0.map_or(f64::INFINITY, |c| c.distance_m)), (t, s, c.map_or(f64::INFINITY, |c| c.distance_m)), state_at, 0)
             {
                 return Some(hit);
             }

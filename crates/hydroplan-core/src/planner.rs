@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use nalgebra::Vector3;
 
-use crate::collision::{ArmGeometry, Cell, Contact, Scene};
+use crate::collision::{ArmGeometry, Cell, Clearance, Contact, Scene};
 use crate::dynamics::Chain;
 use crate::error::{Error, Result};
 use crate::hydraulics::OperatingPoint;
@@ -1063,9 +1063,8 @@ fn plan_inner(machine: &Machine, req: &PlanRequest, scene: &Scene, start: Start,
     // The whole motion against the work cell: the clearance of every reported sample, and no
     // contact between them (collision.rs bounds the sweep).
     let mut samples = samples;
-    measure_clearance(machine, &geometry, &cell, &mut samples);
-    let timed: Vec<(f64, JointState)> = samples.iter().map(|s| (s.t, s.state)).collect();
-    if let Some(hit) = geometry.check_motion(machine, &cell, opts.clearance_margin_m, &timed, &|t| topp::state_at(&trajectory, &law, t)) {
+    let measured = measure_clearance(machine, &geometry, &cell, &mut samples);
+    if let Some(hit) = geometry.check_measured_motion(machine, &cell, opts.clearance_margin_m, &measured, &|t| topp::state_at(&trajectory, &law, t)) {
         return Err(collision_error(hit, &knot_times, opts.clearance_margin_m));
     }
     Ok(Plan {
@@ -1115,11 +1114,17 @@ fn feasible_samples(machine: &Machine, chain: &Chain, tr: &Trajectory, mut law: 
 }
 
 /// Each sample's `clearance_m`: the least distance of the arm to `cell` at its pose (∞ when the
-/// cell holds nothing the arm can reach).
-fn measure_clearance(machine: &Machine, geometry: &ArmGeometry, cell: &Cell, samples: &mut [Sample]) {
-    for s in samples {
-        s.clearance_m = geometry.clearance(machine, cell, &s.state.pos).map_or(f64::INFINITY, |c| c.distance_m);
-    }
+/// cell holds nothing the arm can reach); returns the samples' times, states and clearances for
+/// [`ArmGeometry::check_measured_motion`].
+fn measure_clearance(machine: &Machine, geometry: &ArmGeometry, cell: &Cell, samples: &mut [Sample]) -> Vec<(f64, JointState, Option<Clearance>)> {
+    samples
+        .iter_mut()
+        .map(|s| {
+            let c = geometry.clearance(machine, cell, &s.state.pos);
+            s.clearance_m = c.as_ref().map_or(f64::INFINITY, |c| c.distance_m);
+            (s.t, s.state, c)
+        })
+        .collect()
 }
 
 /// The error of a contact at time `hit.t` of a motion whose knots are passed at `knot_times`.
