@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
     let mut failures = Vec::new();
     let (mut min_k, mut max_ratio, mut over_relief, mut max_margin) = (f64::INFINITY, 0.0f64, 0usize, f64::NEG_INFINITY);
-    let mut jerk_fallbacks = 0usize;
+    let (mut jerk_timings, mut jerk_fallbacks) = (0usize, 0usize);
     let started = Instant::now();
     for i in 0..n {
         let c = strategy.new_tree(&mut runner).map_err(|e| e.to_string())?.current();
@@ -42,23 +42,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 failures.push(format!("case {i}: PANIC for {c:?}"));
                 "panic".to_string()
             }
-            Ok(Ok(p)) => match check_plan(&machine, &req, &p) {
-                // The optimal timing under a jerk bound that fell back to the constant scaling.
-                Ok(_) if jerk_bounded(&machine, &p) == Some(false) => {
-                    jerk_fallbacks += 1;
-                    "ok (constant-scaling fallback of the jerk-bounded timing)".to_string()
+            Ok(Ok(p)) => {
+                let checked = check_plan(&machine, &req, &p);
+                // Of the checked plans that asked for the optimal timing under a jerk bound,
+                // those that fell back to the constant scaling.
+                if checked.is_ok()
+                    && let Some(bounded) = jerk_bounded(&machine, &p)
+                {
+                    jerk_timings += 1;
+                    jerk_fallbacks += usize::from(!bounded);
                 }
-                Ok(x) if c.options.lambda == LambdaMethod::Exact => {
-                    (min_k, max_ratio, max_margin) = (min_k.min(x.min_k), max_ratio.max(x.max_relief_ratio), max_margin.max(x.max_margin));
-                    over_relief += usize::from(x.max_relief_ratio > 1.0);
-                    "ok (exact)".to_string()
+                match checked {
+                    Ok(x) if c.options.lambda == LambdaMethod::Exact => {
+                        (min_k, max_ratio, max_margin) = (min_k.min(x.min_k), max_ratio.max(x.max_relief_ratio), max_margin.max(x.max_margin));
+                        over_relief += usize::from(x.max_relief_ratio > 1.0);
+                        "ok (exact)".to_string()
+                    }
+                    Ok(_) => "ok (one-shot, feasibility not asserted)".to_string(),
+                    Err(why) => {
+                        failures.push(format!("case {i}: {why}; case {c:?}"));
+                        "failed check".to_string()
+                    }
                 }
-                Ok(_) => "ok (one-shot, feasibility not asserted)".to_string(),
-                Err(why) => {
-                    failures.push(format!("case {i}: {why}; case {c:?}"));
-                    "failed check".to_string()
-                }
-            },
+            }
             Ok(Err(e)) => {
                 if !expected_error(&e) {
                     failures.push(format!("case {i}: unexpected error {e}; case {c:?}"));
@@ -79,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  {k}: {v}");
     }
     println!("exact-λ plans: smallest k {min_k:.9}; largest model margin {max_margin:.2e}; highest reported line pressure / relief {max_ratio:.9} ({over_relief} plans above 1)");
-    println!("jerk-bounded optimal timings that fell back to the constant scaling: {jerk_fallbacks} of {}", outcomes.iter().filter(|(k, _)| k.starts_with("ok")).map(|(_, v)| v).sum::<usize>());
+    println!("jerk-bounded optimal timings that fell back to the constant scaling: {jerk_fallbacks} of {jerk_timings}");
     println!("failures: {}", failures.len());
     for f in &failures {
         println!("  {f}");
