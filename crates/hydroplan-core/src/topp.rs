@@ -748,8 +748,8 @@ pub fn parameterize_on(tr: &Trajectory, limits: &Limits, grid: &[f64]) -> Result
 ///   so K's bounds along its path are lowered below them (0.5 % of ṡ² where it failed, doubling
 ///   where that point fails again) and the pass goes back to its last greedy step. On Example 1
 ///   that happens 76–108 times over some 280 steps (0–5000 kg). A pass that takes more than 12 N steps in
-///   all, or lowers one bound more than 10 times, gives up rather than crawl (`Err`); on 105
-///   random plannable cases (`tests/common/random_case.rs`) 2 did.
+///   all, or lowers one bound more than 10 times, gives up rather than crawl (`Err`); on 685
+///   random plannable cases (`tests/common/random_case.rs`, seed 1999) 9 did.
 ///
 /// The bound is planned [`JERK_RESERVE`] inside, the circuit's limits [`LIMIT_RESERVE`] inside,
 /// for what happens between the checked points; [`jerk_ratio`] measures the jerk the law reached.
