@@ -38,7 +38,8 @@
 //! [`crate::scaling::Prepared::exact_lambda`] (T(λ) = T_dyn/λ² + G holds for any s(t)), so every
 //! reported sample is feasible; that factor is 1.00001–1.0005 on Example 1.
 //!
-//! [`Limits::margin`] is the one per-point oracle and every search here calls only it: the
+//! [`Limits::margin`] is the one per-point oracle and every search here calls only it (or
+//! [`Limits::admits`], its sign found for less work from cheap bounds on the circuit): the
 //! tip-over margin of Sec. 5.2 (`stability.rs`) is one `max` term there, on the base wrench
 //! w_u s̈ + w_x ṡ² + w_g that [`PathPoint`] carries split like the torques; a further limit
 //! joins the same way.
@@ -227,11 +228,13 @@ impl Limits<'_> {
     }
 
     /// Whether [`Limits::margin`]`(p, x, u) <= 0`: the same answer, for less work where the
-    /// circuit has room to spare. In hydraulic mode the cheap terms (tip-over, the jerk state)
-    /// come first, then [`Hydraulics::margin_bound`] from the spools `hint` holds (those the last
-    /// solve at this point found), which proves the demand feasible without solving the circuit
-    /// where it lies below −1e-9 (far beyond the solves' rounding); only otherwise is the circuit
-    /// solved, and its spools kept in `hint`. The hint decides the cost, never the answer.
+    /// circuit has room to spare or none. In hydraulic mode the cheap terms (the jerk state,
+    /// tip-over) come first, then [`Hydraulics::margin_bound`] from the spools `hint` holds (those
+    /// the last solve at this point found), which proves the demand feasible without solving the
+    /// circuit where it lies below −1e-9 (far beyond the solves' rounding), and
+    /// [`Hydraulics::margin_floor`], which proves it infeasible where it lies above zero; only
+    /// otherwise is the circuit solved, and its spools kept in `hint`. The hint decides the cost,
+    /// never the answer (a NaN margin, from a failed solve, is inadmissible here).
     pub fn admits(&self, p: &PathPoint, x: f64, u: f64, hint: &SpoolHint) -> bool {
         let Limits::Hydraulic { hyd, .. } = self else { return self.margin(p, x, u) <= 0.0 };
         let sd = x.max(0.0).sqrt();
@@ -737,8 +740,8 @@ pub fn parameterize_on(tr: &Trajectory, limits: &Limits, grid: &[f64]) -> Result
 ///   (necessary, not sufficient, with s̈ continuous), and it brakes no harder than the s⃛ allowed
 ///   can end before the motion stops (s̈ < 0 needs ṡ ≥ s̈² / 2 s⃛_max);
 /// - the pass takes the largest admissible μ (bisection from a bracket around the last step's,
-///   as TOPP-RA takes the largest u) if its
-///   end state is safe: ramping s̈ down from it at the full bound (μ = −1, or the lowest
+///   as TOPP-RA takes the largest u) if its end state is safe: ramping s̈ down from it at the
+///   full bound (μ = −1, or the lowest
 ///   admissible μ where a lower limit stops that) reaches a settled state — one that could hold
 ///   its s̈ for eight grid points within K, the oracle and the jerk bound — before a point where
 ///   no step is admissible: a third-order counterpart of TOPP-RA's controllability test.
