@@ -1050,7 +1050,12 @@ fn plan_inner(machine: &Machine, req: &PlanRequest, scene: &Scene, start: Start,
                 JerkLimit::Value(v) => Some([v; 3]),
                 JerkLimit::Machine => machine.joint_jerk_limit,
             };
-            match optimal_law(&chain, &trajectory, &limits, &opts, jerk) {
+            let found = optimal_law(&chain, &trajectory, &limits, &opts, jerk, progress.cancel);
+            // A cancel during the timing ends the plan here too (the timing stopped short).
+            if progress.cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            match found {
                 Some((law, times)) if law.duration() <= constant_time => match feasible_samples(machine, &chain, &trajectory, law, times, opts.box_limits.is_none()) {
                     Some((law, samples)) if law.duration() <= constant_time => (law, samples),
                     _ => constant(),
@@ -1150,14 +1155,14 @@ const SLACK_SPLIT: usize = 8;
 /// The time-optimal law along `tr` (jerk-bounded when `jerk` is given), time-scaled exactly so
 /// that it is feasible at every reported time, with those times: ≥ `output_samples` evenly
 /// spaced, t = 0, every knot time and T among them. `None` when the parameterization fails.
-fn optimal_law(chain: &Chain, tr: &Trajectory, limits: &Limits, opts: &PlanOptions, jerk: Option<Joints>) -> Option<(TimeLaw, Vec<f64>)> {
+fn optimal_law(chain: &Chain, tr: &Trajectory, limits: &Limits, opts: &PlanOptions, jerk: Option<Joints>, cancel: &AtomicBool) -> Option<(TimeLaw, Vec<f64>)> {
     let rows = opts.output_samples.max(2);
     let jerk = jerk.as_ref();
     let law = match limits {
         Limits::Box(_) => {
             let n = opts.grid;
             let grid: Vec<f64> = (0..=n).map(|i| tr.duration() * i as f64 / n as f64).collect();
-            topp::parameterize_jerk_on(tr, limits, &grid, jerk).ok()?
+            topp::parameterize_jerk_cancellable(tr, limits, &grid, jerk, cancel).ok()?
         }
         Limits::Hydraulic { .. } => {
             // Adaptive grid: where a reported sample inside a grid interval leaves the limits,
@@ -1169,7 +1174,7 @@ fn optimal_law(chain: &Chain, tr: &Trajectory, limits: &Limits, opts: &PlanOptio
             // With the jerk bound, only where a sample leaves the limits: the law is off the
             // circuit's limits where the bound holds it, and following them there is not wanted.
             let mut grid = if jerk.is_some() { topp::jerk_grid(tr.duration(), opts.grid) } else { topp::refined_grid(tr.duration(), opts.grid) };
-            let mut law = topp::parameterize_jerk_on(tr, limits, &grid, jerk).ok()?;
+            let mut law = topp::parameterize_jerk_cancellable(tr, limits, &grid, jerk, cancel).ok()?;
             for _ in 0..if jerk.is_some() { JERK_REFINE_ROUNDS } else { REFINE_ROUNDS } {
                 // The jerk-bounded law's grid has the spline's knots added.
                 grid = law.grid().to_vec();
@@ -1198,7 +1203,7 @@ fn optimal_law(chain: &Chain, tr: &Trajectory, limits: &Limits, opts: &PlanOptio
                 // A finer grid that fails (the jerk band's backtracking can) keeps the last law.
                 // With the jerk bound, a finer grid can also change the pass's course (where it
                 // backs up); a law much slower than the last is not kept.
-                match topp::parameterize_jerk_on(tr, limits, &finer, jerk) {
+                match topp::parameterize_jerk_cancellable(tr, limits, &finer, jerk, cancel) {
                     Ok(l) if jerk.is_none() || l.duration() <= 1.01 * law.duration() => law = l,
                     _ => break,
                 }

@@ -760,6 +760,14 @@ pub fn parameterize_on(tr: &Trajectory, limits: &Limits, grid: &[f64]) -> Result
 /// the spline's first and last segments, where the shape terms alone hold ṡ near its cruise limit;
 /// between them it runs within 0.3 % of the optimum's time.
 pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk: Option<&Joints>) -> Result<TimeLaw> {
+    parameterize_jerk_cancellable(tr, limits, grid, jerk, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`parameterize_jerk_on`], stopped with [`Error::Cancelled`] once `cancel` is set: the
+/// forward pass looks at it every step, the second-order passes between them (a background
+/// planner whose path changed drops the stale timing within a step).
+pub fn parameterize_jerk_cancellable(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk: Option<&Joints>, cancel: &std::sync::atomic::AtomicBool) -> Result<TimeLaw> {
+    let cancelled = || cancel.load(std::sync::atomic::Ordering::Relaxed);
     let n = grid.len().saturating_sub(1);
     if n < 1 {
         return Err(Error::BadOption { name: "grid", value: n as f64, reason: "needs at least one interval" });
@@ -772,6 +780,9 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
         };
         let hints: Vec<SpoolHint> = (0..2 * n + 1).map(|_| no_hint()).collect();
         let k = controllable(limits, &points, &mids, &hints, false);
+        if cancelled() {
+            return Err(Error::Cancelled);
+        }
         return second_order_forward(limits, &points, &mids, &hints, &k);
     };
     let grid = with_knots(grid, tr);
@@ -798,6 +809,9 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
     // Spool hints of the grid points, the midpoints and the quarter points, in that order.
     let hints: Vec<SpoolHint> = (0..4 * n + 1).map(|_| no_hint()).collect();
     let k = controllable(limits, &points, &mids, &hints, true);
+    if cancelled() {
+        return Err(Error::Cancelled);
+    }
     let v0_top = k[0].sqrt();
     if !(v0_top > 0.0 && v0_top.is_finite()) {
         return Err(Error::Infeasible { reason: "the path cannot be started (no admissible speed just after its start)".into() });
@@ -823,6 +837,9 @@ pub fn parameterize_jerk_on(tr: &Trajectory, limits: &Limits, grid: &[f64], jerk
     let mut work = 0;
     let mut i = 0;
     while i < n {
+        if cancelled() {
+            return Err(Error::Cancelled);
+        }
         // A pass that keeps backing up is lowering bounds into a crawl: give up instead (the
         // planner keeps an earlier law or the constant scaling).
         work += 1;

@@ -272,3 +272,22 @@ fn jerk_bound_keeps_accelerations_continuous_and_still_beats_the_constant_scalin
         }
     }
 }
+
+#[test]
+fn a_cancel_stops_the_timing_itself() {
+    // The jerk-bounded pass and the second-order one on Example 1's spline: with the flag set
+    // they stop with Cancelled, with it clear they give the law `parameterize_jerk_on` gives.
+    let m = Machine::bundled().unwrap();
+    let chain = m.chain_with_payload(0.0);
+    let limits = Limits::Hydraulic { hyd: &m.hydraulics, chain: &chain, tip: Some((&m.stability, 0.1)) };
+    let tr = Trajectory::new(&reference::table_4_2(), &V0_INTERVALS);
+    let grid = topp::jerk_grid(tr.duration(), 100);
+    let set = std::sync::atomic::AtomicBool::new(true);
+    let clear = std::sync::atomic::AtomicBool::new(false);
+    for jerk in [m.joint_jerk_limit, None] {
+        let j = jerk.as_ref();
+        assert!(matches!(topp::parameterize_jerk_cancellable(&tr, &limits, &grid, j, &set), Err(Error::Cancelled)));
+        let law = topp::parameterize_jerk_cancellable(&tr, &limits, &grid, j, &clear).unwrap();
+        assert_eq!(law, topp::parameterize_jerk_on(&tr, &limits, &grid, j).unwrap());
+    }
+}
