@@ -255,15 +255,18 @@ impl Chain {
 
     /// Rotation and offset of each moving link in its parent's frame at joint angles q.
     fn link_transforms(&self, q: &Joints) -> [(Matrix3<f64>, Vector3<f64>); 3] {
-        std::array::from_fn(|i| {
-            // parent_from_child's rotation and offset. The joint rotation moves no origin, so the
-            // offset is the joint's own; a joint placed without rotation (every joint of the
-            // bundled URDF) leaves the joint rotation as it is, so that product is skipped.
-            let j = &self.joints[i];
-            let about_axis = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), q[i]);
-            let rot = if j.parent_from_joint.rotation == UnitQuaternion::identity() { about_axis } else { j.parent_from_joint.rotation * about_axis };
-            (rot.to_rotation_matrix().into_inner(), j.parent_from_joint.translation.vector)
-        })
+        // parent_from_child's rotation and offset. The joint rotation moves no origin, so the
+        // offset is the joint's own.
+        std::array::from_fn(|i| (self.joint_orientation(i, q[i]).to_rotation_matrix().into_inner(), self.joints[i].parent_from_joint.translation.vector))
+    }
+
+    /// The rotation of link i in its parent's frame at joint angle q: the joint's placement, then
+    /// the turn about its axis (a placement without rotation, every joint of the bundled URDF,
+    /// leaves the turn as it is, so that product is skipped).
+    fn joint_orientation(&self, i: usize, q: f64) -> UnitQuaternion<f64> {
+        let j = &self.joints[i];
+        let about_axis = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), q);
+        if j.parent_from_joint.rotation == UnitQuaternion::identity() { about_axis } else { j.parent_from_joint.rotation * about_axis }
     }
 
     /// Joint torques for θ, θ̇, θ̈ with gravity scaled by `gravity_scale` (1 = real, 0 = none),
@@ -291,8 +294,7 @@ impl Chain {
     fn joint_rotation(&self, i: usize, q: f64) -> M3 {
         let j = &self.joints[i];
         if j.parent_from_joint.rotation != UnitQuaternion::identity() {
-            let about_axis = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), q);
-            let r = (j.parent_from_joint.rotation * about_axis).to_rotation_matrix().into_inner();
+            let r = self.joint_orientation(i, q).to_rotation_matrix().into_inner();
             return std::array::from_fn(|row| std::array::from_fn(|col| r[(row, col)]));
         }
         let (s, w) = (q / 2.0).sin_cos();
