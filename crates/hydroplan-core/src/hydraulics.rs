@@ -311,6 +311,28 @@ impl Valve {
         (p_s, p_in, p_out)
     }
 
+    /// The valve's state at spool x with inlet, outlet and bypass areas `a`: the pressures of
+    /// eqs. (3.20)–(3.22) and the open centre's flow Q_e = k a_e √(P_s − P_down).
+    #[inline]
+    fn at_spool(d: &Demand, x: f64, a: [f64; 3], k: f64, p_tank: f64, p_down: f64) -> ValveState {
+        let (p_s, p_in, p_out) = Self::pressures(d, a[0], a[1], k, p_tank);
+        let q_e = k * a[2] * (p_s - p_down).max(0.0).sqrt();
+        ValveState { spool: x, p_supply: p_s, p_in, p_out, q_bypass: q_e }
+    }
+
+    /// The two cases of the flow balance with no root to find: a neutral spool (the load held
+    /// by the closed valve, all flow through the centre) and a saturated one (a supply no larger
+    /// than the actuator's inflow, also when the excess is rounding noise of Q_need − Q_sw, opens
+    /// it fully). `None` otherwise.
+    #[inline]
+    fn neutral_or_saturated(&self, d: &Demand, q_supply: f64, p_down: f64, k: f64, p_tank: f64) -> Option<ValveState> {
+        if !d.moving || d.q_in <= 0.0 {
+            let p_supply = p_down + (q_supply / (k * self.neutral_bypass)).powi(2);
+            return Some(ValveState { spool: 0.0, p_supply, p_in: d.p_hold, p_out: p_tank, q_bypass: q_supply });
+        }
+        (q_supply <= d.q_in * (1.0 + 1e-12)).then(|| Self::at_spool(d, 1.0, self.areas_at_breaks[self.breaks.len() - 1], k, p_tank, p_down))
+    }
+
     /// Solves Q_supply = Q_i + Q_e, eq. (3.12)/(3.25)/(3.31), for the spool displacement, with
     /// the open centre discharging to `p_down` (tank, or the next valve in series).
     ///
@@ -324,22 +346,10 @@ impl Valve {
     /// derivative is in closed form there, find the root to 1e-13 in x (a hundred times finer
     /// than the 1e-12 the planner's margins are computed to).
     pub fn solve(&self, d: &Demand, q_supply: f64, p_down: f64, k: f64, p_tank: f64) -> ValveState {
-        if !d.moving || d.q_in <= 0.0 {
-            // Neutral spool: the load is held by the closed valve, all flow goes through the centre.
-            let a_e = self.neutral_bypass;
-            let p_supply = p_down + (q_supply / (k * a_e)).powi(2);
-            return ValveState { spool: 0.0, p_supply, p_in: d.p_hold, p_out: p_tank, q_bypass: q_supply };
+        if let Some(st) = self.neutral_or_saturated(d, q_supply, p_down, k, p_tank) {
+            return st;
         }
-        let state = |x: f64, ai: f64, ao: f64, ae: f64| {
-            let (p_s, p_in, p_out) = Self::pressures(d, ai, ao, k, p_tank);
-            let q_e = k * ae * (p_s - p_down).max(0.0).sqrt();
-            ValveState { spool: x, p_supply: p_s, p_in, p_out, q_bypass: q_e }
-        };
-        // Saturated (also when the excess is rounding noise of Q_need − Q_sw).
-        if q_supply <= d.q_in * (1.0 + 1e-12) {
-            let full = self.areas_at_breaks[self.breaks.len() - 1];
-            return state(1.0, full[0], full[1], full[2]);
-        }
+        let state = |x: f64, ai: f64, ao: f64, ae: f64| Self::at_spool(d, x, [ai, ao, ae], k, p_tank, p_down);
         // A − B from the areas' inverse squares: (q / k a)² = (q / k)² / a².
         let (qi, qo, qe) = ((d.q_in / k).powi(2), (d.q_out / k).powi(2), ((q_supply - d.q_in) / k).powi(2));
         let gap = |inv: &[f64; 3]| (d.p_load + d.area_ratio * (p_tank + qo * inv[1])).max(p_tank) + qi * inv[0] - p_down - qe * inv[2];
@@ -405,22 +415,10 @@ impl Valve {
     /// A supply no larger than the actuator's inflow opens the spool fully (it saturates).
     #[cfg(test)]
     pub(crate) fn solve_reference(&self, d: &Demand, q_supply: f64, p_down: f64, k: f64, p_tank: f64) -> ValveState {
-        if !d.moving || d.q_in <= 0.0 {
-            // Neutral spool: the load is held by the closed valve, all flow goes through the centre.
-            let a_e = self.neutral_bypass;
-            let p_supply = p_down + (q_supply / (k * a_e)).powi(2);
-            return ValveState { spool: 0.0, p_supply, p_in: d.p_hold, p_out: p_tank, q_bypass: q_supply };
+        if let Some(st) = self.neutral_or_saturated(d, q_supply, p_down, k, p_tank) {
+            return st;
         }
-        let state = |x: f64, ai: f64, ao: f64, ae: f64| {
-            let (p_s, p_in, p_out) = Self::pressures(d, ai, ao, k, p_tank);
-            let q_e = k * ae * (p_s - p_down).max(0.0).sqrt();
-            ValveState { spool: x, p_supply: p_s, p_in, p_out, q_bypass: q_e }
-        };
-        // Saturated (also when the excess is rounding noise of Q_need − Q_sw).
-        if q_supply <= d.q_in * (1.0 + 1e-12) {
-            let full = self.areas_at_breaks[self.breaks.len() - 1];
-            return state(1.0, full[0], full[1], full[2]);
-        }
+        let state = |x: f64, ai: f64, ao: f64, ae: f64| Self::at_spool(d, x, [ai, ao, ae], k, p_tank, p_down);
         let lo = self.open_at + 1e-9;
         let lo_areas = self.lo_areas;
         let residual = |x: f64, ar: &[f64; 3]| state(x, ar[0], ar[1], ar[2]).q_bypass + d.q_in - q_supply;
