@@ -183,9 +183,7 @@ impl Limits<'_> {
         let base = match self {
             Limits::Hydraulic { hyd, .. } => {
                 let (d, tipping) = self.hydraulic_demand(p, x, u);
-                // With the continuity bound the limits are held a little inside (see
-                // `LIMIT_RESERVE`).
-                hyd.margin(&d).max(tipping) + if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 }
+                hyd.margin(&d).max(tipping) + Self::reserve(p)
             }
             Limits::Box(b) => (0..3)
                 .map(|j| {
@@ -195,14 +193,25 @@ impl Limits<'_> {
                 })
                 .fold(f64::NEG_INFINITY, f64::max),
         };
-        Self::with_jerk_state(p, base, sd, u)
+        Self::with_jerk_state(base, Self::jerk_state(p, sd, u))
     }
 
-    /// The oracle's margin with the continuity bound's state constraint at `p`, if any, added.
-    fn with_jerk_state(p: &PathPoint, base: f64, sd: f64, u: f64) -> f64 {
-        match p.jerk {
+    /// How far inside the circuit's and the tip-over limits `p` is planned: [`LIMIT_RESERVE`]
+    /// with the continuity bound, else 0.
+    fn reserve(p: &PathPoint) -> f64 {
+        if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 }
+    }
+
+    /// The continuity bound's state constraint at `p` ([`jerk_state_margin`]), if it has one.
+    fn jerk_state(p: &PathPoint, sd: f64, u: f64) -> Option<f64> {
+        p.jerk.map(|(b, d3)| jerk_state_margin(&p.state.vel, &p.state.acc, &d3, sd, u, &b))
+    }
+
+    /// The oracle's margin `base` with the jerk state constraint, if any, added.
+    fn with_jerk_state(base: f64, jerk_state: Option<f64>) -> f64 {
+        match jerk_state {
             // (`f64::max` would drop a NaN margin, which must stay infeasible.)
-            Some((b, d3)) if !base.is_nan() => base.max(jerk_state_margin(&p.state.vel, &p.state.acc, &d3, sd, u, &b)),
+            Some(m) if !base.is_nan() => base.max(m),
             _ => base,
         }
     }
@@ -239,15 +248,11 @@ impl Limits<'_> {
         let Limits::Hydraulic { hyd, .. } = self else { return self.margin(p, x, u) <= 0.0 };
         let sd = x.max(0.0).sqrt();
         // The jerk state term first: past it, the margin is past zero (or NaN) whatever the rest.
-        let jerk_state = p.jerk.map(|(b, d3)| jerk_state_margin(&p.state.vel, &p.state.acc, &d3, sd, u, &b));
+        let jerk_state = Self::jerk_state(p, sd, u);
         if jerk_state.is_some_and(|m| m > 0.0) {
             return false;
         }
-        let with_state = |base: f64| match jerk_state {
-            Some(m) if !base.is_nan() => base.max(m),
-            _ => base,
-        };
-        let reserve = if p.jerk.is_some() { LIMIT_RESERVE } else { 0.0 };
+        let reserve = Self::reserve(p);
         let (d, tipping) = self.hydraulic_demand(p, x, u);
         if tipping + reserve > 0.0 {
             return false;
@@ -263,7 +268,7 @@ impl Limits<'_> {
         }
         let (m, spools) = hyd.margin_with_spools(&d);
         hint.set(spools);
-        with_state(m.max(tipping) + reserve) <= 0.0
+        Self::with_jerk_state(m.max(tipping) + reserve, jerk_state) <= 0.0
     }
 
     /// Box mode, closed form: the admissible u interval at x, or `None` if empty.
