@@ -11,8 +11,8 @@ use bevy::prelude::*;
 use super::AppSystems;
 use super::cell::LinkClearances;
 use super::knots::{PathEdit, TaughtPath};
-use super::picking::KnotDrag;
-use super::scene::{MachineRoot, base_from_bevy, bevy_from_base};
+use super::picking::{KnotDrag, drag_plane, pointer_on_plane, vertical_drag};
+use super::scene::{MachineRoot, bevy_from_base};
 
 /// An obstacle's body, by index in the scene.
 #[derive(Component)]
@@ -167,19 +167,13 @@ fn grip_drag(
     let Some(o) = path.scene.obstacles.get(i) else { return };
     let Some(centre) = o.center_m() else { return };
     let Ok((camera, cam_tf)) = cams.single() else { return };
-    let (Ok(now), Ok(before)) = (camera.viewport_to_world(cam_tf, ev.pointer_location.position), camera.viewport_to_world(cam_tf, ev.pointer_location.position - ev.delta)) else { return };
     let at = bevy_from_base(centre);
-    let vertical = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight, KeyCode::ControlLeft, KeyCode::ControlRight]);
+    let vertical = vertical_drag(&keys);
     // The pointer's motion on a plane through the centre (horizontal, or vertical facing the
     // camera), so the obstacle moves with the pointer from wherever the grip was taken.
-    let plane = if vertical {
-        let f = cam_tf.forward();
-        InfinitePlane3d::new(Vec3::new(f.x, 0.0, f.z).normalize_or(Vec3::Z))
-    } else {
-        InfinitePlane3d::new(Vec3::Y)
-    };
-    let (Some(d1), Some(d0)) = (now.intersect_plane(at, plane), before.intersect_plane(at, plane)) else { return };
-    let (p1, p0) = (base_from_bevy(now.get_point(d1)), base_from_bevy(before.get_point(d0)));
+    let plane = drag_plane(cam_tf, vertical);
+    let position = ev.pointer_location.position;
+    let (Some(p1), Some(p0)) = (pointer_on_plane(camera, cam_tf, position, at, plane), pointer_on_plane(camera, cam_tf, position - ev.delta, at, plane)) else { return };
     let to = if vertical { [centre[0], centre[1], centre[2] + p1[2] - p0[2]] } else { [centre[0] + p1[0] - p0[0], centre[1] + p1[1] - p0[1], centre[2]] };
     if (0..3).any(|k| (to[k] - centre[k]).abs() > 1e-4) {
         edits.write(PathEdit::SetObstacle { index: i, obstacle: o.moved_to(to), drag: true });

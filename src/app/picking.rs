@@ -62,34 +62,46 @@ fn drag(
     let Some(k) = state.knot else { return };
     let Some(current) = path.knots.get(k).copied() else { return };
     let Ok((camera, cam_tf)) = cams.single() else { return };
-    let Ok(ray) = camera.viewport_to_world(cam_tf, ev.pointer_location.position) else { return };
-    let vertical = state.by_handle || keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight, KeyCode::ControlLeft, KeyCode::ControlRight]);
+    let vertical = state.by_handle || vertical_drag(&keys);
     let at = bevy_from_base(current);
-    let to = if vertical {
-        // The vertical plane through the knot that faces the camera.
-        let f = cam_tf.forward();
-        let normal = Vec3::new(f.x, 0.0, f.z).normalize_or(Vec3::Z);
-        let plane = InfinitePlane3d::new(normal);
-        let Some(d) = ray.intersect_plane(at, plane) else { return };
-        let hit = base_from_bevy(ray.get_point(d));
-        if state.by_handle {
-            // The pointer holds the handle above the knot: follow its motion, not its height.
-            let Ok(before) = camera.viewport_to_world(cam_tf, ev.pointer_location.position - ev.delta) else { return };
-            let Some(d0) = before.intersect_plane(at, plane) else { return };
-            let hit0 = base_from_bevy(before.get_point(d0));
-            [current[0], current[1], current[2] + hit[2] - hit0[2]]
-        } else {
-            [current[0], current[1], hit[2]]
-        }
-    } else {
-        let Some(d) = ray.intersect_plane(at, InfinitePlane3d::new(Vec3::Y)) else { return };
-        let hit = base_from_bevy(ray.get_point(d));
+    let plane = drag_plane(cam_tf, vertical);
+    let position = ev.pointer_location.position;
+    let Some(hit) = pointer_on_plane(camera, cam_tf, position, at, plane) else { return };
+    let to = if !vertical {
         [hit[0], hit[1], current[2]]
+    } else if state.by_handle {
+        // The pointer holds the handle above the knot: follow its motion, not its height.
+        let Some(hit0) = pointer_on_plane(camera, cam_tf, position - ev.delta, at, plane) else { return };
+        [current[0], current[1], current[2] + hit[2] - hit0[2]]
+    } else {
+        [current[0], current[1], hit[2]]
     };
     // Sub-millimetre moves are noise from the plane intersection.
     if (0..3).any(|i| (to[i] - current[i]).abs() > 1e-4) {
         edits.write(PathEdit::Move { knot: k, to, drag: true });
     }
+}
+
+/// Whether a drag moves up and down (Shift or Ctrl held) rather than in the horizontal plane.
+pub(super) fn vertical_drag(keys: &ButtonInput<KeyCode>) -> bool {
+    keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight, KeyCode::ControlLeft, KeyCode::ControlRight])
+}
+
+/// The plane a drag moves on: vertical and facing the camera, or horizontal.
+pub(super) fn drag_plane(cam_tf: &GlobalTransform, vertical: bool) -> InfinitePlane3d {
+    if vertical {
+        let f = cam_tf.forward();
+        InfinitePlane3d::new(Vec3::new(f.x, 0.0, f.z).normalize_or(Vec3::Z))
+    } else {
+        InfinitePlane3d::new(Vec3::Y)
+    }
+}
+
+/// Where the camera ray through viewport point `position` meets `plane` placed at `at` (Bevy
+/// coordinates), in the machine's base frame (m); `None` when the ray misses it.
+pub(super) fn pointer_on_plane(camera: &Camera, cam_tf: &GlobalTransform, position: Vec2, at: Vec3, plane: InfinitePlane3d) -> Option<[f64; 3]> {
+    let ray = camera.viewport_to_world(cam_tf, position).ok()?;
+    ray.intersect_plane(at, plane).map(|d| base_from_bevy(ray.get_point(d)))
 }
 
 fn drag_end(ev: On<Pointer<DragEnd>>, mut state: ResMut<KnotDrag>, mut edits: MessageWriter<PathEdit>) {
