@@ -24,18 +24,25 @@ impl Piece {
     fn eval(&self, t: f64) -> (f64, f64, f64) {
         let c = &self.c;
         let p = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
-        let v = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
-        let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+        let (v, a) = self.rates(t);
         (p, v, a)
     }
 
     /// Θ', Θ'', Θ''' at local time τ (Horner's rule; Θ''' of the quartic and quintic pieces too).
     fn shape(&self, t: f64) -> (f64, f64, f64) {
         let c = &self.c;
-        let v = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
-        let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+        let (v, a) = self.rates(t);
         let j = 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5]);
         (v, a, j)
+    }
+
+    /// Θ', Θ'' at local time τ (Horner's rule).
+    #[inline]
+    fn rates(&self, t: f64) -> (f64, f64) {
+        let c = &self.c;
+        let v = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
+        let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+        (v, a)
     }
 }
 
