@@ -430,7 +430,11 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
     }
     println!("  intervals h_i:           {} s", fmt_list(p.intervals()));
     let evals = p.evaluations();
-    println!("  planning time:           {:.0} ms ({evals} evaluations, {:.0} µs per evaluation)", p.planning_ms, p.planning_ms * 1e3 / evals.max(1) as f64);
+    if evals == 0 {
+        println!("  planning time:           {:.0} ms (the given intervals, no search)", p.planning_ms);
+    } else {
+        println!("  planning time:           {:.0} ms ({evals} evaluations, {:.0} µs per evaluation)", p.planning_ms, p.planning_ms * 1e3 / evals as f64);
+    }
     if let Some(path) = &a.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         export::write_csv(&p, std::io::BufWriter::new(f)).with_context(|| format!("cannot write {}", path.display()))?;
