@@ -200,13 +200,11 @@ pub fn exact_lambda_by(
     }
     let q_max = hyd.pump.max_flow();
     // Flows are linear in u, so Q_need(u) = u · Q_need(1) ≤ Q_max bounds u from above.
-    let mut need: Vec<(usize, f64)> = unit_need.iter().copied().enumerate().collect();
-    let u_flow = need.iter().filter(|(_, q)| *q > 0.0).map(|(_, q)| q_max / q).fold(f64::INFINITY, f64::min);
+    let u_flow = unit_need.iter().filter(|q| **q > 0.0).map(|q| q_max / q).fold(f64::INFINITY, f64::min);
     if !u_flow.is_finite() {
         return ExactLambda::Infeasible; // nothing moves
     }
-    // Most flow-hungry first, ties in sample order.
-    need.sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let need = flow_order(unit_need);
     let mut samples: Vec<Option<PreparedSample>> = vec![None; n];
     // The least cap of the samples looked at: the start of a second search where it is below the first's.
     let mut least_cap = f64::INFINITY;
@@ -249,7 +247,7 @@ pub fn exact_lambda_by(
         let mut found = None;
         for _pass in 0..8 {
             let mut changed = false;
-            for &(i, _) in &need {
+            for &i in &need {
                 if verified[i] == u {
                     continue;
                 }
@@ -315,6 +313,22 @@ pub fn exact_lambda_by(
     ExactLambda::Infeasible
 }
 
+/// Sample indices, most flow-hungry first (ties in sample order): the order the exact λ's
+/// search looks at them. Sorted as integers, each need's IEEE total-order key above its index,
+/// which orders as `f64::total_cmp` does at a fraction of the cost of comparing pairs.
+fn flow_order(unit_need: &[f64]) -> Vec<usize> {
+    let key = |(i, q): (usize, &f64)| {
+        let b = q.to_bits();
+        // total_cmp's order as unsigned integers: negative values flipped whole, positive ones
+        // above them; then descending, so the key is inverted.
+        let ordered = if b >> 63 == 1 { !b } else { b | (1 << 63) };
+        (u128::from(!ordered) << 64) | i as u128
+    };
+    let mut keys: Vec<u128> = unit_need.iter().enumerate().map(key).collect();
+    keys.sort_unstable();
+    keys.into_iter().map(|k| k as u64 as usize).collect()
+}
+
 /// What [`Prepared::exact_lambda_within`] found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ExactLambda {
@@ -333,6 +347,17 @@ mod tests {
 
     fn table_4_2() -> Vec<Joints> {
         crate::reference::table_4_2()
+    }
+
+    proptest::proptest! {
+        /// The integer-key order is `total_cmp`'s, descending, ties in index order: signed
+        /// zeros, negatives and repeats included.
+        #[test]
+        fn flow_order_is_the_total_order_descending(v in proptest::collection::vec(proptest::prop_oneof![-3.0f64..3.0, proptest::strategy::Just(0.0), proptest::strategy::Just(-0.0), proptest::strategy::Just(1.5)], 0..80)) {
+            let mut expected: Vec<usize> = (0..v.len()).collect();
+            expected.sort_by(|&a, &b| v[b].total_cmp(&v[a]).then(a.cmp(&b)));
+            proptest::prop_assert_eq!(flow_order(&v), expected);
+        }
     }
 
     #[test]
