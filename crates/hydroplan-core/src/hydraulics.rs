@@ -346,6 +346,14 @@ impl Valve {
     /// derivative is in closed form there, find the root to 1e-13 in x (a hundred times finer
     /// than the 1e-12 the planner's margins are computed to).
     pub fn solve(&self, d: &Demand, q_supply: f64, p_down: f64, k: f64, p_tank: f64) -> ValveState {
+        self.solve_near(d, q_supply, p_down, k, p_tank, f64::NAN)
+    }
+
+    /// [`Valve::solve`] with Newton started at `guess`, the spool of a nearby demand's solve,
+    /// where it lies on the piece the root is on (else, as without one, at the secant point):
+    /// the same root to the same 1e-13, in about half the steps when the guess is close (a
+    /// root search solving one sample at nearby speeds).
+    pub fn solve_near(&self, d: &Demand, q_supply: f64, p_down: f64, k: f64, p_tank: f64, guess: f64) -> ValveState {
         if let Some(st) = self.neutral_or_saturated(d, q_supply, p_down, k, p_tank) {
             return st;
         }
@@ -385,7 +393,13 @@ impl Valve {
         };
         // Safeguarded Newton from the secant point, keeping a bracket [wl, wr] of the sign change.
         let (mut wl, mut wr) = (0.0f64, 1.0f64);
-        let mut w = if g_b.is_finite() && g_a.is_finite() { (g_a / (g_a - g_b)).clamp(0.0, 1.0) } else { 0.5 };
+        let mut w = if guess >= a && guess <= b {
+            (guess - a) / span
+        } else if g_b.is_finite() && g_a.is_finite() {
+            (g_a / (g_a - g_b)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
         for _ in 0..100 {
             let (g, dg) = gap_slope(w);
             if g == 0.0 {
@@ -664,25 +678,33 @@ impl Hydraulics {
 
     /// Both lines at pump flow q in a mode.
     fn circuit(&self, d: &CircuitDemand, q: f64, mode: Mode) -> Lines {
+        self.circuit_near(d, q, mode, &[f64::NAN; 3])
+    }
+
+    /// [`Hydraulics::circuit`] with the spools' solves started at `guess` (swing, boom, stick;
+    /// [`Valve::solve_near`]) where the cross-overs are out of play.
+    fn circuit_near(&self, d: &CircuitDemand, q: f64, mode: Mode, guess: &[f64; 3]) -> Lines {
         match (self.crossover.as_ref(), mode) {
             (Some(xo), Mode::Closed | Mode::Combining) => self.lines_crossover(d, q, xo, mode == Mode::Combining),
             _ => {
-                let (valves, sum) = self.lines(d, q);
+                let (valves, sum) = self.lines_near(d, q, guess);
                 Lines { valves, crossover: CrossoverState::default(), sum }
             }
         }
     }
 
-    /// Pump 1 line at pump flow q: boom valve discharging to tank (Fig. 3.4).
-    fn line1(&self, d: &CircuitDemand, q: f64) -> ValveState {
-        self.valves[1].solve(&d[1], q, self.p_tank, self.k, self.p_tank)
+    /// Pump 1 line at pump flow q: boom valve discharging to tank (Fig. 3.4); its spool's solve
+    /// started at `guess` ([`Valve::solve_near`]; NaN for none).
+    fn line1(&self, d: &CircuitDemand, q: f64, guess: f64) -> ValveState {
+        self.valves[1].solve_near(&d[1], q, self.p_tank, self.k, self.p_tank, guess)
     }
 
-    /// Pump 2 line at pump flow q: swing valve first, its centre feeding the stick valve (Fig. 3.12).
-    fn line2(&self, d: &CircuitDemand, q: f64) -> (ValveState, ValveState) {
+    /// Pump 2 line at pump flow q: swing valve first, its centre feeding the stick valve (Fig. 3.12);
+    /// the spools' solves started at `guess` (swing, stick).
+    fn line2(&self, d: &CircuitDemand, q: f64, guess: [f64; 2]) -> (ValveState, ValveState) {
         let q_stick_valve = (q - if d[0].moving { d[0].q_in } else { 0.0 }).max(0.0);
-        let stick = self.valves[2].solve(&d[2], q_stick_valve, self.p_tank, self.k, self.p_tank);
-        let swing = self.valves[0].solve(&d[0], q, stick.p_supply, self.k, self.p_tank);
+        let stick = self.valves[2].solve_near(&d[2], q_stick_valve, self.p_tank, self.k, self.p_tank, guess[1]);
+        let swing = self.valves[0].solve_near(&d[0], q, stick.p_supply, self.k, self.p_tank, guess[0]);
         (swing, stick)
     }
 
@@ -694,8 +716,13 @@ impl Hydraulics {
 
     /// Solves both lines at pump flow q; returns the states and the pressure sum P1 + P2.
     fn lines(&self, d: &CircuitDemand, q: f64) -> ([ValveState; 3], f64) {
-        let boom = self.line1(d, q);
-        let (swing, stick) = self.line2(d, q);
+        self.lines_near(d, q, &[f64::NAN; 3])
+    }
+
+    /// [`Hydraulics::lines`] with each spool's solve started at its guess (swing, boom, stick).
+    fn lines_near(&self, d: &CircuitDemand, q: f64, guess: &[f64; 3]) -> ([ValveState; 3], f64) {
+        let boom = self.line1(d, q, guess[1]);
+        let (swing, stick) = self.line2(d, q, [guess[0], guess[2]]);
         let sum = boom.p_supply + swing.p_supply;
         ([swing, boom, stick], sum)
     }
@@ -724,11 +751,20 @@ impl Hydraulics {
     /// [`Hydraulics::margin`] and the spool displacements it solved (swing, boom, stick): the
     /// guesses for [`Hydraulics::margin_bound`] at a nearby demand (NaN with cross-overs).
     pub fn margin_with_spools(&self, d: &CircuitDemand) -> (f64, [f64; 3]) {
+        self.margin_near(d, &[f64::NAN; 3])
+    }
+
+    /// [`Hydraulics::margin_with_spools`] with the spools' solves started at `guess` (swing,
+    /// boom, stick; [`Valve::solve_near`]), the spools it gave for a nearby demand: the same
+    /// margin to the solves' 1e-13, found in fewer steps.
+    pub fn margin_near(&self, d: &CircuitDemand, guess: &[f64; 3]) -> (f64, [f64; 3]) {
         if self.crossover_on() {
             return (self.margin(d), [f64::NAN; 3]);
         }
-        let (m, valves) = self.margin_and_valves(d, Mode::Thesis);
-        (f64::INFINITY.min(m), valves.map(|v| v.spool))
+        let q_need = Self::need(d, Mode::Thesis);
+        let (valves, sum) = self.lines_near(d, q_need, guess);
+        let flow = q_need / self.pump.flow(sum) - 1.0;
+        (f64::INFINITY.min(flow.max(self.relief_ratio(&valves) - 1.0)), valves.map(|v| v.spool))
     }
 
     /// An upper bound on [`Hydraulics::margin`] from guessed spool displacements (swing, boom,
@@ -790,14 +826,6 @@ impl Hydraulics {
         if floor.is_nan() { f64::NEG_INFINITY } else { floor }
     }
 
-    /// [`Hydraulics::margin_in`] with the valve states it solved.
-    fn margin_and_valves(&self, d: &CircuitDemand, mode: Mode) -> (f64, [ValveState; 3]) {
-        let q_need = Self::need(d, mode);
-        let c = self.circuit(d, q_need, mode);
-        let flow = q_need / self.pump.flow(c.sum) - 1.0;
-        (flow.max(self.relief_ratio(&c.valves) - 1.0), c.valves)
-    }
-
     /// [`Hydraulics::margin`] in one mode.
     fn margin_in(&self, d: &CircuitDemand, mode: Mode) -> f64 {
         let q_need = Self::need(d, mode);
@@ -852,10 +880,12 @@ impl Hydraulics {
         let (q, c) = if q_need <= q_avail_need {
             // q − f(P1 + P2) rises with q (the pressures rise, f falls): ≤ 0 at Q_need, and ≥ 0
             // at f's value there, so the operating point lies between the two.
-            // The circuits the root finder solved, so that the root's is not solved again.
+            // The circuits the root finder solved, so that the root's is not solved again; each
+            // solve starts from the last one's spools.
             let seen = std::cell::RefCell::new(Vec::with_capacity(8));
             let g = |q: f64| {
-                let c = self.circuit(d, q, mode);
+                let guess = seen.borrow().last().map_or(v_need, |(_, c): &(f64, Lines)| c.valves).map(|v| v.spool);
+                let c = self.circuit_near(d, q, mode, &guess);
                 let r = q - self.pump.flow(c.sum);
                 seen.borrow_mut().push((q, c));
                 r
@@ -1303,28 +1333,37 @@ mod tests {
         assert!(feasible > 100 && far > 100 && proved * 2 >= far, "{proved} of {far} proved infeasible ({feasible} feasible)");
     }
 
+    /// Uniform numbers in [0, 1) from a fixed seed (a linear congruential generator).
+    fn lcg(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Valve n % 3 with a random load, speed, direction, supply and downstream pressure.
+    fn random_valve_case<'h>(h: &'h Hydraulics, n: usize, rnd: &mut impl FnMut() -> f64) -> (&'h Valve, Demand, f64, f64) {
+        let speed = (rnd() - 0.5) * 0.6;
+        let torque = (rnd() - 0.5) * 4e5;
+        let d = match n % 3 {
+            0 => h.swing.demand(speed, torque * 0.2, h.p_tank),
+            1 => h.boom.demand(-0.4 + rnd(), speed, torque, h.p_tank),
+            _ => h.stick.demand(-2.5 + 1.8 * rnd(), speed, torque * 0.5, h.p_tank),
+        };
+        let q_supply = d.q_in * (1.0 + 3.0 * rnd() * rnd()) + 1e-5 * rnd();
+        let p_down = h.p_tank + 2e7 * rnd() * rnd();
+        (&h.valves[n % 3], d, q_supply, p_down)
+    }
+
     #[test]
     fn newton_valve_solve_agrees_with_the_bracketing_one() {
         // Every valve, random loads, speeds, directions and supplies: the same spool and pressures.
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
-        let mut seed = 42u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = lcg(42);
         let mut worst = 0.0f64;
         for n in 0..20000 {
-            let valve = &h.valves[n % 3];
-            let speed = (rnd() - 0.5) * 0.6;
-            let torque = (rnd() - 0.5) * 4e5;
-            let d = match n % 3 {
-                0 => h.swing.demand(speed, torque * 0.2, h.p_tank),
-                1 => h.boom.demand(-0.4 + rnd(), speed, torque, h.p_tank),
-                _ => h.stick.demand(-2.5 + 1.8 * rnd(), speed, torque * 0.5, h.p_tank),
-            };
-            let q_supply = d.q_in * (1.0 + 3.0 * rnd() * rnd()) + 1e-5 * rnd();
-            let p_down = h.p_tank + 2e7 * rnd() * rnd();
+            let (valve, d, q_supply, p_down) = random_valve_case(h, n, &mut rnd);
             let (a, b) = (valve.solve(&d, q_supply, p_down, h.k, h.p_tank), valve.solve_reference(&d, q_supply, p_down, h.k, h.p_tank));
             assert!((a.spool - b.spool).abs() <= 1e-11, "spool {} vs {}", a.spool, b.spool);
             // Both balance the flows; where the bracketing solve does so to 1e-10 (it cannot just
@@ -1338,6 +1377,46 @@ mod tests {
             }
         }
         assert!(worst <= 1e-9, "largest relative pressure difference {worst}");
+    }
+
+    #[test]
+    fn a_started_solve_finds_the_same_root_from_any_guess() {
+        // Guesses near the root, anywhere on the stroke, outside it and NaN: the same spool to
+        // the solve's tolerance, and the margins built on such solves agree with the cold ones.
+        let m = crate::machine::Machine::bundled().unwrap();
+        let h = &m.hydraulics;
+        let mut rnd = lcg(7);
+        let mut warm_started = 0;
+        for n in 0..20000 {
+            let (valve, d, q_supply, p_down) = random_valve_case(h, n, &mut rnd);
+            let cold = valve.solve(&d, q_supply, p_down, h.k, h.p_tank);
+            let guess = match n % 4 {
+                0 => cold.spool + (rnd() - 0.5) * 1e-3,
+                1 => rnd(),
+                2 => -1.0 + 3.0 * rnd(),
+                _ => f64::NAN,
+            };
+            warm_started += usize::from(n % 4 == 0 && cold.spool > valve.open_at + 1e-6 && cold.spool < 1.0);
+            let warm = valve.solve_near(&d, q_supply, p_down, h.k, h.p_tank, guess);
+            assert!((warm.spool - cold.spool).abs() <= 1e-12, "spool {} vs {} from {guess}", warm.spool, cold.spool);
+            for (x, y) in [(warm.p_supply, cold.p_supply), (warm.p_in, cold.p_in), (warm.p_out, cold.p_out)] {
+                assert!((x - y).abs() <= 1e-9 * y.abs().max(1e5), "pressure {x} vs {y}");
+            }
+        }
+        assert!(warm_started > 1000, "only {warm_started} solves started near their root");
+        let chain = m.chain_with_payload(500.0);
+        for n in 0..2000 {
+            let s = crate::spline::JointState { pos: [rnd() * 3.0, -0.4 + rnd(), -2.5 + 1.8 * rnd()], vel: [(rnd() - 0.5) * 0.8, (rnd() - 0.5) * 0.4, (rnd() - 0.5) * 0.6], acc: [(rnd() - 0.5), (rnd() - 0.5), (rnd() - 0.5)] };
+            let t = chain.inverse_dynamics(&s.pos, &s.vel, &s.acc, 1.0);
+            let d = [h.swing.demand(s.vel[0], t[0], h.p_tank), h.boom.demand(s.pos[1], s.vel[1], t[1], h.p_tank), h.stick.demand(s.pos[2], s.vel[2], t[2], h.p_tank)];
+            let (m_cold, spools) = h.margin_with_spools(&d);
+            let guess = if n % 2 == 0 { spools.map(|x| x + (rnd() - 0.5) * 1e-2) } else { [rnd(), rnd(), rnd()] };
+            let (m_warm, warm_spools) = h.margin_near(&d, &guess);
+            assert!((m_warm - m_cold).abs() <= 1e-10, "margin {m_warm} vs {m_cold}");
+            for (a, b) in warm_spools.iter().zip(&spools) {
+                assert!((a - b).abs() <= 1e-12, "spool {a} vs {b}");
+            }
+        }
     }
 
     #[test]

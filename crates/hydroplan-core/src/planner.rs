@@ -575,7 +575,7 @@ struct Converter<'a> {
     boxes: Option<BoxLimits>,
     min_tip_margin: Option<f64>,
     /// Spool guesses per sample point, carried between evaluations (`Prepared::exact_lambda_hinted`).
-    hints: &'a RefCell<Vec<[f64; 3]>>,
+    hints: &'a RefCell<scaling::LambdaHints>,
 }
 
 /// Why a candidate timing has no feasible scaling.
@@ -644,7 +644,7 @@ impl Converter<'_> {
     /// The exact λ of [`Converter::lambda_within`] with a cutoff, each sample's dynamics run
     /// only when the search first looks at it ([`scaling::exact_lambda_by`]): a candidate proved
     /// slower than the cutoff after a few samples costs a few samples' dynamics. The same λ as
-    /// the eager path where one is found, and a rejection wherever the eager path would reject
+    /// the eager path with the same hints where one is found, and a rejection wherever the eager path would reject
     /// (holding and tip-over at rest are checked as each sample is prepared).
     fn exact_lambda_lazily(&self, tr: Trajectory, pts: &[(usize, f64)], u_floor: f64) -> std::result::Result<(f64, Trajectory), Reject> {
         let hyd = &self.machine.hydraulics;
@@ -980,7 +980,7 @@ fn plan_inner(machine: &Machine, req: &PlanRequest, scene: &Scene, start: Start,
     }
     // The tip-over constraint is the machine's; plain boxes replace the machine by joint limits.
     let min_tip_margin = if opts.box_limits.is_some() { None } else { opts.min_tip_margin };
-    let (search_hints, fine_hints) = (RefCell::new(Vec::new()), RefCell::new(Vec::new()));
+    let (search_hints, fine_hints) = (RefCell::new(scaling::LambdaHints::default()), RefCell::new(scaling::LambdaHints::default()));
     let search = Converter { machine, chain: &chain, joints, per_segment: opts.samples_per_segment, method: opts.lambda, boxes: opts.box_limits, min_tip_margin, hints: &search_hints };
     // Output grid: a multiple of the search grid, so the search's samples are among the reported.
     let segs = joints.len() - 1;

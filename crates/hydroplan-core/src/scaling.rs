@@ -148,17 +148,18 @@ impl Prepared {
     /// [`Prepared::exact_lambda`] with the speed factor also held at or below `u_cap`, a bound
     /// another constraint gives in closed form (the tip-over margin, `stability.rs`): λ ≥ 1/u_cap.
     pub fn exact_lambda_capped(&self, hyd: &Hydraulics, u_cap: f64) -> Option<f64> {
-        self.exact_lambda_hinted(hyd, u_cap, &mut Vec::new())
+        self.exact_lambda_hinted(hyd, u_cap, &mut LambdaHints::default())
     }
 
-    /// [`Prepared::exact_lambda_capped`] with spool guesses per sample carried from one call to
-    /// the next (a search evaluating nearby timings on the same sample points keeps one `hints`).
+    /// [`Prepared::exact_lambda_capped`] with [`LambdaHints`] carried from one call to the next
+    /// (a search evaluating nearby timings on the same sample points keeps one).
     ///
-    /// The same λ, found faster: a sample is first checked with [`Hydraulics::margin_bound`]
-    /// from its last solved spools (or a neighbour's), and only solved where that bound does not
-    /// prove it feasible with room to spare; the hints only decide how much work a check costs,
-    /// never its outcome. Wrong-length hints are reset.
-    pub fn exact_lambda_hinted(&self, hyd: &Hydraulics, u_cap: f64, hints: &mut Vec<[f64; 3]>) -> Option<f64> {
+    /// The same λ to the root finder's tolerance, found faster: the sample that bound λ last
+    /// time is looked at first, a sample is first checked with [`Hydraulics::margin_bound`] from
+    /// its last solved spools (or a neighbour's) and only solved where that bound does not prove
+    /// it feasible with room to spare, and the solves start from those spools. Wrong-length
+    /// hints are reset.
+    pub fn exact_lambda_hinted(&self, hyd: &Hydraulics, u_cap: f64, hints: &mut LambdaHints) -> Option<f64> {
         match self.exact_lambda_within(hyd, u_cap, 0.0, hints) {
             ExactLambda::Found(l) => Some(l),
             ExactLambda::Above | ExactLambda::Infeasible => None,
@@ -168,10 +169,21 @@ impl Prepared {
     /// [`Prepared::exact_lambda_hinted`] for a caller that only needs λ if it is at most
     /// 1/`u_floor`: the speed factor u the search holds only ever falls, so once it is below
     /// `u_floor` the answer is known to be [`ExactLambda::Above`] and the search stops there.
-    pub fn exact_lambda_within(&self, hyd: &Hydraulics, u_cap: f64, u_floor: f64, hints: &mut Vec<[f64; 3]>) -> ExactLambda {
+    pub fn exact_lambda_within(&self, hyd: &Hydraulics, u_cap: f64, u_floor: f64, hints: &mut LambdaHints) -> ExactLambda {
         let unit_need: Vec<f64> = self.samples.iter().map(|s| unit_flow_need(hyd, &s.state, s.jacobians)).collect();
         exact_lambda_by(hyd, &unit_need, |i| Some((self.samples[i], f64::INFINITY)), u_cap, u_floor, hints)
     }
+}
+
+/// What one exact λ's search leaves for the next on the same sample points
+/// ([`Prepared::exact_lambda_hinted`]): each sample's last solved spool displacements (swing,
+/// boom, stick), the guesses of its bound and the starts of its solves, and the sample whose
+/// limit set λ. Hints change how much work a search costs, and its λ only within the root
+/// finder's tolerance, never whether a timing is feasible.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LambdaHints {
+    spools: Vec<[f64; 3]>,
+    binding: Option<usize>,
 }
 
 /// The exact λ's search ([`Prepared::exact_lambda_within`]) over samples handed over by `touch`
@@ -191,12 +203,13 @@ pub fn exact_lambda_by(
     mut touch: impl FnMut(usize) -> Option<(PreparedSample, f64)>,
     u_cap: f64,
     u_floor: f64,
-    hints: &mut Vec<[f64; 3]>,
+    hints: &mut LambdaHints,
 ) -> ExactLambda {
     let n = unit_need.len();
-    if hints.len() != n {
-        hints.clear();
-        hints.resize(n, [f64::NAN; 3]);
+    if hints.spools.len() != n {
+        hints.spools.clear();
+        hints.spools.resize(n, [f64::NAN; 3]);
+        hints.binding = None;
     }
     let q_max = hyd.pump.max_flow();
     // Flows are linear in u, so Q_need(u) = u · Q_need(1) ≤ Q_max bounds u from above.
@@ -204,14 +217,21 @@ pub fn exact_lambda_by(
     if !u_flow.is_finite() {
         return ExactLambda::Infeasible; // nothing moves
     }
-    let need = flow_order(unit_need);
-    let mut samples: Vec<Option<PreparedSample>> = vec![None; n];
+    // Most flow-hungry first, but the sample that bound λ last time before all: a nearby timing's
+    // λ is most likely bound there too, so one root puts u on its final value (or, for a slower
+    // candidate, below the floor) and every other sample is then only checked.
+    let mut need = flow_order(unit_need);
+    if let Some(pos) = hints.binding.and_then(|b| need.iter().position(|&i| i == b)) {
+        need[..=pos].rotate_right(1);
+    }
+    let LambdaHints { spools: hints, binding } = hints;    let mut samples: Vec<Option<PreparedSample>> = vec![None; n];
     // The least cap of the samples looked at: the start of a second search where it is below the first's.
     let mut least_cap = f64::INFINITY;
     let hints = std::cell::RefCell::new(hints);
     // The exact margin, keeping the spools it solved as the sample's next guess.
     let margin = |i: usize, s: &PreparedSample, u: f64| {
-        let (m, spools) = hyd.margin_with_spools(&s.demand(hyd, u));
+        let guess = hints.borrow()[i];
+        let (m, spools) = hyd.margin_near(&s.demand(hyd, u), &guess);
         hints.borrow_mut()[i] = spools;
         m
     };
@@ -220,17 +240,15 @@ pub fn exact_lambda_by(
     let bound_applies = hyd.margin_bound_applies();
     let check = |i: usize, s: &PreparedSample, u: f64| -> Option<f64> {
         let d = s.demand(hyd, u);
-        if bound_applies {
-            let guess = {
-                let h = hints.borrow();
-                let known = |j: usize| h.get(j).copied().filter(|s| s.iter().all(|x| x.is_finite()));
-                known(i).or_else(|| i.checked_sub(1).and_then(known)).or_else(|| known(i + 1))
-            };
-            if guess.is_some_and(|g| hyd.margin_bound_unchecked(&d, &g) < -1e-9) {
-                return None;
-            }
+        let guess = {
+            let h = hints.borrow();
+            let known = |j: usize| h.get(j).copied().filter(|s| s.iter().all(|x| x.is_finite()));
+            known(i).or_else(|| i.checked_sub(1).and_then(known)).or_else(|| known(i + 1))
+        };
+        if bound_applies && guess.is_some_and(|g| hyd.margin_bound_unchecked(&d, &g) < -1e-9) {
+            return None;
         }
-        let (m, spools) = hyd.margin_with_spools(&d);
+        let (m, spools) = hyd.margin_near(&d, &guess.unwrap_or([f64::NAN; 3]));
         hints.borrow_mut()[i] = spools;
         if m <= 0.0 { None } else { Some(m) }
     };
@@ -238,6 +256,8 @@ pub fn exact_lambda_by(
     let mut start = u_flow.min(u_cap);
     for _search in 0..2 {
         let mut u = start;
+        // The sample whose limit (root or cap) last lowered u.
+        let mut bound_by = None;
         if u < u_floor {
             return ExactLambda::Above;
         }
@@ -257,6 +277,7 @@ pub fn exact_lambda_by(
                     least_cap = least_cap.min(cap);
                     if cap < u {
                         u = cap;
+                        bound_by = Some(i);
                         if u < u_floor {
                             return ExactLambda::Above;
                         }
@@ -280,17 +301,27 @@ pub fn exact_lambda_by(
                         return ExactLambda::Infeasible;
                     }
                 }
-                let (root, m_root) = brent_value(lo, m_lo, u, m_u, |x| margin(i, s, x), 1e-10 * u, 0.0).unwrap_or((lo, m_lo));
-                // Step to the feasible side of the root (the margin at each point evaluated once).
-                let mut r = root.min(u);
-                let mut m_r = if r == root { m_root } else { margin(i, s, r) };
-                let mut k = 0;
-                while m_r > 0.0 && k < 60 {
-                    r = lo + (r - lo) * 0.999_999;
-                    m_r = margin(i, s, r);
-                    k += 1;
-                }
-                u = if m_r > 0.0 { lo } else { r };
+                // The largest feasible speed the root finder met: the root itself, or where it
+                // ends on the infeasible side, its bracket's other end (within its tolerance).
+                let mut feasible = lo;
+                let (root, m_root) = brent_value(
+                    lo,
+                    m_lo,
+                    u,
+                    m_u,
+                    |x| {
+                        let m = margin(i, s, x);
+                        if m <= 0.0 && x > feasible && x <= u {
+                            feasible = x;
+                        }
+                        m
+                    },
+                    1e-10 * u,
+                    0.0,
+                )
+                .unwrap_or((lo, m_lo));
+                u = if m_root <= 0.0 && root <= u { root } else { feasible };
+                bound_by = Some(i);
                 if u < u_floor {
                     return ExactLambda::Above;
                 }
@@ -306,7 +337,12 @@ pub fn exact_lambda_by(
         let from = u_flow.min(u_cap).min(least_cap);
         match found {
             _ if from < start => start = from,
-            Some(u) => return ExactLambda::Found(1.0 / u),
+            Some(u) => {
+                if bound_by.is_some() {
+                    *binding = bound_by;
+                }
+                return ExactLambda::Found(1.0 / u);
+            }
             None => return ExactLambda::Infeasible,
         }
     }
@@ -400,16 +436,43 @@ mod tests {
                 let cap_of = |i: usize| if Some(i) == capped { factor / free } else { f64::INFINITY };
                 let u_cap = (0..n).map(cap_of).fold(f64::INFINITY, f64::min);
                 let eager = p.exact_lambda_capped(hyd, u_cap).unwrap();
-                let lazy = exact_lambda_by(hyd, &need, |i| Some((p.samples[i], cap_of(i))), f64::INFINITY, 0.0, &mut Vec::new());
+                let lazy = exact_lambda_by(hyd, &need, |i| Some((p.samples[i], cap_of(i))), f64::INFINITY, 0.0, &mut LambdaHints::default());
                 assert_eq!(lazy, ExactLambda::Found(eager), "payload {payload}, cap at {capped:?}");
                 for floor in [0.99, 1.01] {
                     let u_floor = floor / eager;
-                    let r = exact_lambda_by(hyd, &need, |i| Some((p.samples[i], cap_of(i))), f64::INFINITY, u_floor, &mut Vec::new());
+                    let r = exact_lambda_by(hyd, &need, |i| Some((p.samples[i], cap_of(i))), f64::INFINITY, u_floor, &mut LambdaHints::default());
                     assert_eq!(r, if floor > 1.0 { ExactLambda::Above } else { ExactLambda::Found(eager) });
                 }
             }
             // A sample infeasible at any speed makes the whole search so.
-            assert_eq!(exact_lambda_by(hyd, &need, |i| (i != 7).then(|| (p.samples[i], f64::INFINITY)), f64::INFINITY, 0.0, &mut Vec::new()), ExactLambda::Infeasible);
+            assert_eq!(exact_lambda_by(hyd, &need, |i| (i != 7).then(|| (p.samples[i], f64::INFINITY)), f64::INFINITY, 0.0, &mut LambdaHints::default()), ExactLambda::Infeasible);
+        }
+    }
+
+    #[test]
+    fn carried_hints_change_the_work_not_the_lambda() {
+        // A search's sequence of nearby timings, one set of hints carried through: each λ is the
+        // fresh search's to the root finder's tolerance, every sample is feasible at it, and
+        // the sample recorded as binding is on its limit there.
+        let m = Machine::bundled().unwrap();
+        let hyd = &m.hydraulics;
+        for payload in [0.0, 500.0, 5000.0] {
+            let chain = m.chain_with_payload(payload);
+            let mut hints = LambdaHints::default();
+            for step in 0..12 {
+                let wobble = |k: usize| 1.0 + 0.04 * ((step * 7 + k * 3) as f64).sin();
+                let h: Vec<f64> = [0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43].iter().enumerate().map(|(k, h)| h * wobble(k)).collect();
+                let tr = Trajectory::new(&table_4_2(), &h);
+                let p = Prepared::new(&chain, hyd, &tr, &tr.sample_points(8));
+                let fresh = p.exact_lambda(hyd).unwrap();
+                let carried = p.exact_lambda_hinted(hyd, f64::INFINITY, &mut hints).unwrap();
+                assert!((carried / fresh - 1.0).abs() <= 1e-9, "payload {payload}, step {step}: {carried} vs {fresh}");
+                let u = 1.0 / carried;
+                let margins: Vec<f64> = p.samples.iter().map(|s| hyd.margin(&s.demand(hyd, u))).collect();
+                assert!(margins.iter().all(|m| *m <= 0.0), "payload {payload}, step {step}: infeasible at the carried λ");
+                let b = hints.binding.expect("a limit binds somewhere");
+                assert!(margins[b] > -1e-6, "payload {payload}, step {step}: sample {b} is not on its limit ({})", margins[b]);
+            }
         }
     }
 
