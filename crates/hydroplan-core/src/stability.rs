@@ -230,24 +230,30 @@ impl TipSample {
         let at_rest = self.dynamic.scaled_plus(0.0, &self.stat);
         let w = -at_rest.force.z;
         let mut restoring = [0.0; LINES];
-        let mut static_margin = if w > 0.0 { f64::INFINITY } else { f64::NEG_INFINITY };
+        // Each line's margin R_i / (W d_i) against the minimum without dividing (W d_i > 0); the
+        // least margin itself only when it is short.
+        let mut short = !(w > 0.0);
         for (r, l) in restoring.iter_mut().zip(&st.lines) {
             *r = Stability::restoring(l, &at_rest);
-            if w > 0.0 {
-                static_margin = static_margin.min(*r / (w * l.centre_distance));
+            short |= !(*r >= min_margin * (w * l.centre_distance));
+        }
+        if short {
+            let static_margin = if w > 0.0 { restoring.iter().zip(&st.lines).map(|(r, l)| r / (w * l.centre_distance)).fold(f64::INFINITY, f64::min) } else { f64::NEG_INFINITY };
+            if !(static_margin >= min_margin) {
+                return Err(static_margin);
             }
         }
-        if !(static_margin >= min_margin) {
-            return Err(static_margin);
-        }
-        let mut s_max = if wd < 0.0 { ws / -wd } else { f64::INFINITY };
+        // The least of the bounds b / −a as a fraction, compared by cross-multiplying (both
+        // denominators positive), so that one division gives it.
+        let (mut num, mut den) = if wd < 0.0 { (ws, -wd) } else { (f64::INFINITY, 1.0) };
         for (r, l) in restoring.iter().zip(&st.lines) {
             let a = Stability::restoring(l, &self.dynamic) - min_margin * l.centre_distance * wd;
-            let b = r - min_margin * l.centre_distance * ws;
-            if a < 0.0 {
-                s_max = s_max.min(b.max(0.0) / -a);
+            let b = (r - min_margin * l.centre_distance * ws).max(0.0);
+            if a < 0.0 && (num.is_infinite() || b * den < num * -a) {
+                (num, den) = (b, -a);
             }
         }
+        let s_max = num / den;
         // A hair inside the bound, so that rounding never puts the bound's sample below it.
         Ok((s_max * (1.0 - 1e-12)).sqrt())
     }
@@ -377,6 +383,38 @@ mod tests {
         // Below the minimum even at rest: the static margin is reported.
         let static_margin = split.margin(st, 0.0);
         assert_eq!(split.speed_limit(st, static_margin + 0.01), Err(static_margin));
+    }
+
+    #[test]
+    fn the_few_lines_speed_limit_is_the_general_one() {
+        // Random states and payloads, minimum margins from far below to above the static one:
+        // the fixed-size limit (one division) gives the general limit's speed or static margin.
+        let m = Machine::bundled().unwrap();
+        let st = &m.stability;
+        let mut seed = 3u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut bounded, mut short) = (0, 0);
+        for n in 0..3000 {
+            let chain = m.chain_with_payload(4000.0 * rnd());
+            let s = JointState { pos: [6.0 * rnd(), -0.4 + rnd(), -2.5 + 1.8 * rnd()], vel: [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5], acc: [2.0 * rnd() - 1.0, 2.0 * rnd() - 1.0, 2.0 * rnd() - 1.0] };
+            let split = TipSample::new(st, &chain, &s);
+            let min = split.margin(st, 0.0) + [-0.5, -0.05, -1e-3, 0.02][n % 4];
+            match (split.speed_limit(st, min), split.speed_limit_of(st, min)) {
+                (Ok(a), Ok(b)) => {
+                    assert!((a - b).abs() <= 1e-12 * b.abs() || a == b, "{a} vs {b}");
+                    bounded += usize::from(a.is_finite());
+                }
+                (Err(a), Err(b)) => {
+                    assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{a} vs {b}");
+                    short += 1;
+                }
+                (a, b) => panic!("{a:?} vs {b:?} at minimum {min}"),
+            }
+        }
+        assert!(bounded > 500 && short > 500, "{bounded} bounded, {short} short");
     }
 
     #[test]
