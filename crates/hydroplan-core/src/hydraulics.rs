@@ -714,12 +714,8 @@ impl Hydraulics {
         d[1].q_in.max(d[0].q_in + d[2].q_in)
     }
 
-    /// Solves both lines at pump flow q; returns the states and the pressure sum P1 + P2.
-    fn lines(&self, d: &CircuitDemand, q: f64) -> ([ValveState; 3], f64) {
-        self.lines_near(d, q, &[f64::NAN; 3])
-    }
-
-    /// [`Hydraulics::lines`] with each spool's solve started at its guess (swing, boom, stick).
+    /// Solves both lines at pump flow q, each spool's solve started at its guess (swing, boom,
+    /// stick; NaN for none); returns the states and the pressure sum P1 + P2.
     fn lines_near(&self, d: &CircuitDemand, q: f64, guess: &[f64; 3]) -> ([ValveState; 3], f64) {
         let boom = self.line1(d, q, guess[1]);
         let (swing, stick) = self.line2(d, q, [guess[0], guess[2]]);
