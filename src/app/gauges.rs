@@ -89,6 +89,7 @@ pub fn teleop_sample(machine: &Machine, t: f64, step: &TeleopStep, payload_kg: f
         k,
         within_relief: c.p1.max(c.p2) <= machine.hydraulics.main_relief,
         crossover: c.crossover,
+        q_relief: [0.0; 2],
     };
     let state = JointState { pos: step.state.q, vel: step.state.qd, acc: [0.0; 3] };
     Sample {

@@ -31,6 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
     let mut failures = Vec::new();
     let (mut min_k, mut max_ratio, mut over_relief, mut max_margin) = (f64::INFINITY, 0.0f64, 0usize, f64::NEG_INFINITY);
+    let mut max_pump = 0.0f64;
     let (mut jerk_timings, mut jerk_fallbacks) = (0usize, 0usize);
     let started = Instant::now();
     for i in 0..n {
@@ -55,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 match checked {
                     Ok(x) if c.options.lambda == LambdaMethod::Exact => {
                         (min_k, max_ratio, max_margin) = (min_k.min(x.min_k), max_ratio.max(x.max_relief_ratio), max_margin.max(x.max_margin));
+                        max_pump = max_pump.max(x.max_pump_ratio);
                         over_relief += usize::from(x.max_relief_ratio > 1.0);
                         "ok (exact)".to_string()
                     }
@@ -84,7 +86,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (k, v) in &outcomes {
         println!("  {k}: {v}");
     }
-    println!("exact-λ plans: smallest k {min_k:.9}; largest model margin {max_margin:.2e}; highest reported line pressure / relief {max_ratio:.9} ({over_relief} plans above 1)");
+    println!("exact-λ plans: smallest k {min_k:.9}; largest model margin {max_margin:.2e}; highest reported line pressure / relief {max_ratio:.9} ({over_relief} plans above 1); highest exported pump pressure / relief {max_pump:.9}");
     println!("jerk-bounded optimal timings that fell back to the constant scaling: {jerk_fallbacks} of {jerk_timings}");
     println!("failures: {}", failures.len());
     for f in &failures {

@@ -551,6 +551,10 @@ pub struct OperatingPoint {
     pub within_relief: bool,
     /// Cross-over flows and valves (zero when the cross-overs are off or absent).
     pub crossover: CrossoverState,
+    /// Flow each pump's main relief valve vents, pump 1 and pump 2 (m³/s): the part of the pump
+    /// flow past the need that would raise that pump's pressure above the setting (ours; zero
+    /// with the cross-overs in play, where the relief valves are not modelled).
+    pub q_relief: [f64; 2],
 }
 
 /// k1 and k2 of Sec. 3.2.1 from the available flow and the desired flows: (k1, k2, k1·k2).
@@ -873,6 +877,14 @@ impl Hydraulics {
         let (v_need, sum_need) = (at_need.valves, at_need.sum);
         let q_avail_need = self.pump.flow(sum_need);
         let (k1, k2, k) = Self::scaling_in(mode, q_avail_need, d[0].q_in, d[1].q_in, d[2].q_in);
+        let within_relief = self.relief_ratio(&v_need) <= 1.0;
+        // Ours: on the thesis's circuit, a pump pressure that the flow past the need would raise
+        // above the main relief setting is held there by the relief valve, which vents the rest;
+        // the pumps then see P1 + P2 with that pressure capped. (A demand not within relief at
+        // its need is infeasible anyway, and is reported as solved.)
+        let relieve = mode == Mode::Thesis && within_relief;
+        let relief = self.main_relief;
+        let pump_sum = |c: &Lines| if relieve { c.valves[1].p_supply.min(relief) + c.valves[0].p_supply.min(relief) } else { c.sum };
         let (q, c) = if q_need <= q_avail_need {
             // q − f(P1 + P2) rises with q (the pressures rise, f falls): ≤ 0 at Q_need, and ≥ 0
             // at f's value there, so the operating point lies between the two.
@@ -882,7 +894,7 @@ impl Hydraulics {
             let g = |q: f64| {
                 let guess = seen.borrow().last().map_or(v_need, |(_, c): &(f64, Lines)| c.valves).map(|v| v.spool);
                 let c = self.circuit_near(d, q, mode, &guess);
-                let r = q - self.pump.flow(c.sum);
+                let r = q - self.pump.flow(pump_sum(&c));
                 seen.borrow_mut().push((q, c));
                 r
             };
@@ -892,7 +904,19 @@ impl Hydraulics {
         } else {
             (q_need, at_need)
         };
-        let v = c.valves;
+        let mut v = c.valves;
+        let mut q_relief = [0.0; 2];
+        if relieve && q > q_need {
+            // A relieving line passes the largest supply flow that keeps it at the setting.
+            if v[1].p_supply > relief {
+                let q1 = largest_within(q_need, q, |qs| self.line1(d, qs, v[1].spool).p_supply - relief);
+                (v[1], q_relief[0]) = (self.line1(d, q1, v[1].spool), q - q1);
+            }
+            if v[0].p_supply > relief {
+                let q2 = largest_within(q_need, q, |qs| self.line2(d, qs, [v[0].spool, v[2].spool]).0.p_supply - relief);
+                ((v[0], v[2]), q_relief[1]) = (self.line2(d, q2, [v[0].spool, v[2].spool]), q - q2);
+            }
+        }
         OperatingPoint {
             q_pump: q,
             q_available: if q_need <= q_avail_need { q } else { q_avail_need },
@@ -904,9 +928,36 @@ impl Hydraulics {
             k1,
             k2,
             k,
-            within_relief: self.relief_ratio(&v_need) <= 1.0,
+            within_relief,
             crossover: c.crossover,
+            q_relief,
         }
+    }
+}
+
+/// The largest x in [lo, hi] found with f(x) ≤ 0, for f rising from f(lo) ≤ 0 to f(hi) > 0: a
+/// root to 1e-12 (absolute; flows in m³/s), always on the side where f ≤ 0.
+fn largest_within(lo: f64, hi: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
+    let (f_lo, f_hi) = (f(lo), f(hi));
+    let mut best = lo;
+    let root = brent_value(
+        lo,
+        f_lo,
+        hi,
+        f_hi,
+        |x| {
+            let y = f(x);
+            if y <= 0.0 && x > best {
+                best = x;
+            }
+            y
+        },
+        1e-12,
+        0.0,
+    );
+    match root {
+        Some((x, y)) if y <= 0.0 && x > best => x,
+        _ => best,
     }
 }
 
@@ -1216,6 +1267,39 @@ mod tests {
         // Orifice law (3.26) across the swing valve's inlet.
         let ai = h.valves[0].inlet.eval(sw.spool);
         assert_relative_eq!(d[0].q_in, h.k * ai * (op.p2 - sw.p_in).sqrt(), max_relative = 1e-9);
+    }
+
+    #[test]
+    fn a_pump_pressure_the_spare_flow_would_raise_past_relief_is_held_there() {
+        // Boom lifting slowly with a load that puts P1 at the need a hair under relief: the pump
+        // delivers more than the need, and that flow would raise P1 past the setting. The relief
+        // valve holds P1 at the setting and vents the rest; the pump curve sees the held P1.
+        let m = crate::machine::Machine::bundled().unwrap();
+        let h = &m.hydraulics;
+        let demand = |torque: f64| [h.swing.demand(0.0, 0.0, h.p_tank), h.boom.demand(0.1, 0.02, torque, h.p_tank), h.stick.demand(-1.4, 0.0, -3e4, h.p_tank)];
+        let p1_at_need = |torque: f64| h.circuit(&demand(torque), Hydraulics::flow_needed(&demand(torque)), Mode::Thesis).valves[1].p_supply;
+        let (mut lo, mut hi) = (1e4, 2e6);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if p1_at_need(mid) < h.main_relief * (1.0 - 1e-6) { lo = mid } else { hi = mid }
+        }
+        let d = demand(lo);
+        let op = h.operating_point(&d);
+        assert!(op.within_relief && op.k == 1.0 && op.q_pump > op.q_need * 1.01, "{op:?}");
+        let unrelieved = h.circuit(&d, op.q_pump, Mode::Thesis);
+        assert!(unrelieved.valves[1].p_supply > h.main_relief, "the spare flow must push P1 past relief for this test (P1 {} at the pump flow)", unrelieved.valves[1].p_supply);
+        assert!(op.p1 <= h.main_relief && op.p1 > h.main_relief * (1.0 - 1e-9), "P1 {} against relief {}", op.p1, h.main_relief);
+        assert!(op.q_relief[0] > 0.0 && op.q_relief[1] == 0.0, "{:?}", op.q_relief);
+        // The boom valve passes the pump's flow less what the relief valve vents (3.12 with the relief).
+        let bo = op.valves[1];
+        assert_relative_eq!(bo.q_bypass + d[1].q_in + op.q_relief[0], op.q_pump, max_relative = 1e-9);
+        // The pump curve at the held pressures (3.23), pump 2's line as without a relief.
+        assert_relative_eq!(op.q_pump, h.pump.flow(op.p1 + op.p2), max_relative = 1e-9);
+        assert_relative_eq!(op.valves[0].q_bypass + d[0].q_in, op.q_pump, max_relative = 1e-9);
+        // Far from relief nothing is vented and the point is the one without relief valves.
+        let easy = h.operating_point(&demand(1e5));
+        assert_eq!(easy.q_relief, [0.0; 2]);
+        assert_relative_eq!(easy.q_pump, h.pump.flow(easy.p1 + easy.p2), max_relative = 1e-9);
     }
 
     #[test]

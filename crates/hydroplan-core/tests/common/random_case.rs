@@ -125,6 +125,8 @@ pub struct Extremes {
     pub max_relief_ratio: f64,
     /// Largest feasibility margin of the model (≤ 0 feasible).
     pub max_margin: f64,
+    /// Largest exported pump pressure (P1, P2) over the main relief pressure.
+    pub max_pump_ratio: f64,
 }
 
 fn col(name: &str) -> usize {
@@ -198,7 +200,7 @@ pub fn check_plan(machine: &Machine, req: &PlanRequest, plan: &Plan) -> Result<E
     let hyd = &machine.hydraulics;
     let chain = machine.chain_with_payload(req.payload_kg);
     let exact = req.options.lambda == LambdaMethod::Exact;
-    let mut worst = Extremes { min_k: f64::INFINITY, max_relief_ratio: 0.0, max_margin: f64::NEG_INFINITY };
+    let mut worst = Extremes { min_k: f64::INFINITY, max_relief_ratio: 0.0, max_margin: f64::NEG_INFINITY, max_pump_ratio: 0.0 };
     for r in &rows {
         let (q, qd, qdd) = (three(r, pos, deg), three(r, vel, deg), three(r, acc, deg));
         let torque = chain.inverse_dynamics(&q, &qd, &qdd, 1.0);
@@ -223,8 +225,13 @@ pub fn check_plan(machine: &Machine, req: &PlanRequest, plan: &Plan) -> Result<E
         if exact && let Some(m) = req.options.min_tip_margin && tip < m - 1e-6 {
             return Err(format!("t = {}: tip margin {tip} below the minimum {m}", r[t]));
         }
-        worst = Extremes { min_k: worst.min_k.min(op.k), max_relief_ratio: worst.max_relief_ratio.max(ratio), max_margin: worst.max_margin.max(margin) };
+        let pump_ratio = r[col("p1_mpa")].max(r[col("p2_mpa")]) * 1e6 / hyd.main_relief;
+        worst = Extremes { min_k: worst.min_k.min(op.k), max_relief_ratio: worst.max_relief_ratio.max(ratio), max_margin: worst.max_margin.max(margin), max_pump_ratio: worst.max_pump_ratio.max(pump_ratio) };
         if exact {
+            // The exported pump pressures: the main relief valves hold them at their setting.
+            if pump_ratio > 1.0 + 1e-6 {
+                return Err(format!("t = {}: exported pump pressure {:.6} MPa above the {:.3} MPa relief", r[t], r[col("p1_mpa")].max(r[col("p2_mpa")]), hyd.main_relief / 1e6));
+            }
             if op.k < 1.0 - 1e-6 {
                 return Err(format!("t = {}: k = {} < 1: the pumps cannot deliver this motion", r[t], op.k));
             }
