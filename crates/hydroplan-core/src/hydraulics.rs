@@ -552,8 +552,10 @@ pub struct OperatingPoint {
     /// Cross-over flows and valves (zero when the cross-overs are off or absent).
     pub crossover: CrossoverState,
     /// Flow each pump's main relief valve vents, pump 1 and pump 2 (m³/s): the part of the pump
-    /// flow past the need that would raise that pump's pressure above the setting (ours; zero
-    /// with the cross-overs in play, where the relief valves are not modelled).
+    /// flow past the need that would raise that pump's pressure above the setting (ours). Zero
+    /// with the cross-overs in play (the relief valves are not modelled there), when k < 1 (the
+    /// pumps deliver no more than the need), and when the demand is not within relief at its
+    /// need (infeasible; the state is reported as solved).
     pub q_relief: [f64; 2],
 }
 
@@ -847,7 +849,8 @@ impl Hydraulics {
 
     /// The consistent steady operating point for the demand: the common pump flow Q solving
     /// Q = f(P1(Q) + P2(Q)) when the demand can be met, or the saturated state (spools fully
-    /// open where needed) with k < 1 when it cannot.
+    /// open where needed) with k < 1 when it cannot. Where the demand is within relief at its
+    /// need, P1 and P2 are held at the main relief setting by its valve ([`OperatingPoint::q_relief`]).
     ///
     /// With cross-overs: closed when that meets the demand, else combining when that does, else
     /// whichever gives the larger k.
@@ -939,6 +942,13 @@ impl Hydraulics {
 /// root to 1e-12 (absolute; flows in m³/s), always on the side where f ≤ 0.
 fn largest_within(lo: f64, hi: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
     let (f_lo, f_hi) = (f(lo), f(hi));
+    // No sign change (the caller's test and this solve can differ by rounding): an end.
+    if f_hi <= 0.0 {
+        return hi;
+    }
+    if !(f_lo <= 0.0) {
+        return lo;
+    }
     let mut best = lo;
     let root = brent_value(
         lo,
@@ -1271,35 +1281,56 @@ mod tests {
 
     #[test]
     fn a_pump_pressure_the_spare_flow_would_raise_past_relief_is_held_there() {
-        // Boom lifting slowly with a load that puts P1 at the need a hair under relief: the pump
-        // delivers more than the need, and that flow would raise P1 past the setting. The relief
-        // valve holds P1 at the setting and vents the rest; the pump curve sees the held P1.
+        // Boom and stick lifting slowly with loads that put P1, P2 or both at the need a hair
+        // under relief: the pump delivers more than the need, and that flow would raise them past
+        // the setting. The relief valves hold them at the setting and vent the rest; the pump
+        // curve sees the held pressures.
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
-        let demand = |torque: f64| [h.swing.demand(0.0, 0.0, h.p_tank), h.boom.demand(0.1, 0.02, torque, h.p_tank), h.stick.demand(-1.4, 0.0, -3e4, h.p_tank)];
-        let p1_at_need = |torque: f64| h.circuit(&demand(torque), Hydraulics::flow_needed(&demand(torque)), Mode::Thesis).valves[1].p_supply;
-        let (mut lo, mut hi) = (1e4, 2e6);
-        for _ in 0..100 {
-            let mid = 0.5 * (lo + hi);
-            if p1_at_need(mid) < h.main_relief * (1.0 - 1e-6) { lo = mid } else { hi = mid }
+        let demand = |boom: f64, stick: f64| [h.swing.demand(0.0, 0.0, h.p_tank), h.boom.demand(0.1, 0.02, boom, h.p_tank), h.stick.demand(-1.4, -0.02, stick, h.p_tank)];
+        let at_need = |d: &CircuitDemand| h.circuit(d, Hydraulics::flow_needed(d), Mode::Thesis).valves;
+        // The load that puts a pump pressure 1e-6 under relief at the need (bisection).
+        let just_under = |pressure: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64| {
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if pressure(mid) < h.main_relief * (1.0 - 1e-6) { lo = mid } else { hi = mid }
+            }
+            lo
+        };
+        let (boom_easy, stick_easy) = (1e5, -3e4);
+        let boom_near = just_under(&|t| at_need(&demand(t, stick_easy))[1].p_supply, 1e4, 2e6);
+        let stick_near = just_under(&|t| at_need(&demand(boom_easy, t))[0].p_supply, -1e4, -2e6);
+        for (boom, stick, held) in [(boom_near, stick_easy, [true, false]), (boom_easy, stick_near, [false, true]), (boom_near, stick_near, [true, true])] {
+            let d = demand(boom, stick);
+            let op = h.operating_point(&d);
+            assert!(op.within_relief && op.k == 1.0 && op.q_pump > op.q_need * 1.01, "{op:?}");
+            let unrelieved = h.circuit(&d, op.q_pump, Mode::Thesis).valves;
+            let [p1, p2] = [op.p1, op.p2];
+            for (line, (p, was)) in [(p1, unrelieved[1].p_supply), (p2, unrelieved[0].p_supply)].into_iter().enumerate() {
+                assert!(p <= h.main_relief, "line {line}: {p} above relief");
+                if held[line] {
+                    assert!(was > h.main_relief, "line {line}: the spare flow must push it past relief for this test ({was})");
+                    assert!(p > h.main_relief * (1.0 - 1e-9) && op.q_relief[line] > 0.0, "line {line}: {p}, vented {:?}", op.q_relief);
+                } else {
+                    assert_eq!(op.q_relief[line], 0.0);
+                }
+            }
+            // Each line passes the pump's flow less what its relief valve vents: (3.12), (3.25)
+            // and (3.31) with the relief.
+            let [sw, bo, st] = op.valves;
+            assert_relative_eq!(bo.q_bypass + d[1].q_in + op.q_relief[0], op.q_pump, max_relative = 1e-9);
+            assert_relative_eq!(sw.q_bypass + d[0].q_in + op.q_relief[1], op.q_pump, max_relative = 1e-9);
+            assert_relative_eq!(st.q_bypass + d[2].q_in, sw.q_bypass, max_relative = 1e-9);
+            // The pump curve at the held pressures (3.23).
+            assert_relative_eq!(op.q_pump, h.pump.flow(op.p1 + op.p2), max_relative = 1e-9);
         }
-        let d = demand(lo);
-        let op = h.operating_point(&d);
-        assert!(op.within_relief && op.k == 1.0 && op.q_pump > op.q_need * 1.01, "{op:?}");
-        let unrelieved = h.circuit(&d, op.q_pump, Mode::Thesis);
-        assert!(unrelieved.valves[1].p_supply > h.main_relief, "the spare flow must push P1 past relief for this test (P1 {} at the pump flow)", unrelieved.valves[1].p_supply);
-        assert!(op.p1 <= h.main_relief && op.p1 > h.main_relief * (1.0 - 1e-9), "P1 {} against relief {}", op.p1, h.main_relief);
-        assert!(op.q_relief[0] > 0.0 && op.q_relief[1] == 0.0, "{:?}", op.q_relief);
-        // The boom valve passes the pump's flow less what the relief valve vents (3.12 with the relief).
-        let bo = op.valves[1];
-        assert_relative_eq!(bo.q_bypass + d[1].q_in + op.q_relief[0], op.q_pump, max_relative = 1e-9);
-        // The pump curve at the held pressures (3.23), pump 2's line as without a relief.
-        assert_relative_eq!(op.q_pump, h.pump.flow(op.p1 + op.p2), max_relative = 1e-9);
-        assert_relative_eq!(op.valves[0].q_bypass + d[0].q_in, op.q_pump, max_relative = 1e-9);
-        // Far from relief nothing is vented and the point is the one without relief valves.
-        let easy = h.operating_point(&demand(1e5));
+        // Far from relief nothing is vented.
+        let easy = h.operating_point(&demand(boom_easy, stick_easy));
         assert_eq!(easy.q_relief, [0.0; 2]);
         assert_relative_eq!(easy.q_pump, h.pump.flow(easy.p1 + easy.p2), max_relative = 1e-9);
+        // A demand over relief at its need is infeasible, and nothing is held or vented.
+        let over = h.operating_point(&demand(boom_near * 1.01, stick_easy));
+        assert!(!over.within_relief && over.q_relief == [0.0; 2]);
     }
 
     #[test]

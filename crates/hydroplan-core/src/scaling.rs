@@ -178,8 +178,9 @@ impl Prepared {
 /// What one exact λ's search leaves for the next on the same sample points
 /// ([`Prepared::exact_lambda_hinted`]): each sample's last solved spool displacements (swing,
 /// boom, stick), the guesses of its bound and the starts of its solves, and the sample whose
-/// limit set λ. Hints change how much work a search costs, and its λ only within the root
-/// finder's tolerance, never whether a timing is feasible.
+/// limit set λ. Hints change how much work a search costs, and its λ within the root finder's
+/// tolerance (so a λ at a caller's floor may come out on either side of it); the λ returned is
+/// always verified feasible at every sample.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LambdaHints {
     spools: Vec<[f64; 3]>,
@@ -221,18 +222,22 @@ pub fn exact_lambda_by(
     // λ is most likely bound there too, so one root puts u on its final value (or, for a slower
     // candidate, below the floor) and every other sample is then only checked.
     let mut need = flow_order(unit_need);
+    // The flow bound u_flow is the most flow-hungry sample's.
+    let hungriest = need[0];
     if let Some(pos) = hints.binding.and_then(|b| need.iter().position(|&i| i == b)) {
         need[..=pos].rotate_right(1);
     }
-    let LambdaHints { spools: hints, binding } = hints;    let mut samples: Vec<Option<PreparedSample>> = vec![None; n];
-    // The least cap of the samples looked at: the start of a second search where it is below the first's.
-    let mut least_cap = f64::INFINITY;
-    let hints = std::cell::RefCell::new(hints);
+    let LambdaHints { spools, binding } = hints;
+    let mut samples: Vec<Option<PreparedSample>> = vec![None; n];
+    // The least cap of the samples looked at, and whose it is: the start of a second search
+    // where it is below the first's.
+    let (mut least_cap, mut least_cap_at) = (f64::INFINITY, None);
+    let spools = std::cell::RefCell::new(spools);
     // The exact margin, keeping the spools it solved as the sample's next guess.
     let margin = |i: usize, s: &PreparedSample, u: f64| {
-        let guess = hints.borrow()[i];
-        let (m, spools) = hyd.margin_near(&s.demand(hyd, u), &guess);
-        hints.borrow_mut()[i] = spools;
+        let guess = spools.borrow()[i];
+        let (m, solved) = hyd.margin_near(&s.demand(hyd, u), &guess);
+        spools.borrow_mut()[i] = solved;
         m
     };
     // Whether sample i is feasible at u (`None`), else its margin there: proved by the bound
@@ -241,23 +246,25 @@ pub fn exact_lambda_by(
     let check = |i: usize, s: &PreparedSample, u: f64| -> Option<f64> {
         let d = s.demand(hyd, u);
         let guess = {
-            let h = hints.borrow();
+            let h = spools.borrow();
             let known = |j: usize| h.get(j).copied().filter(|s| s.iter().all(|x| x.is_finite()));
             known(i).or_else(|| i.checked_sub(1).and_then(known)).or_else(|| known(i + 1))
         };
         if bound_applies && guess.is_some_and(|g| hyd.margin_bound_unchecked(&d, &g) < -1e-9) {
             return None;
         }
-        let (m, spools) = hyd.margin_near(&d, &guess.unwrap_or([f64::NAN; 3]));
-        hints.borrow_mut()[i] = spools;
+        let (m, solved) = hyd.margin_near(&d, &guess.unwrap_or([f64::NAN; 3]));
+        spools.borrow_mut()[i] = solved;
         if m <= 0.0 { None } else { Some(m) }
     };
     // Lowering u never breaks the cap's constraint, so the search below may start under it.
     let mut start = u_flow.min(u_cap);
+    // Whose limit the start is: the flow bound's sample, a cap's, or unknown (the caller's cap).
+    let mut start_by = if u_flow <= u_cap { Some(hungriest) } else { None };
     for _search in 0..2 {
         let mut u = start;
-        // The sample whose limit (root or cap) last lowered u.
-        let mut bound_by = None;
+        // The sample whose limit (the start's, a root or a cap) last lowered u.
+        let mut bound_by = start_by;
         if u < u_floor {
             return ExactLambda::Above;
         }
@@ -274,7 +281,9 @@ pub fn exact_lambda_by(
                 if samples[i].is_none() {
                     let Some((s, cap)) = touch(i) else { return ExactLambda::Infeasible };
                     samples[i] = Some(s);
-                    least_cap = least_cap.min(cap);
+                    if cap < least_cap {
+                        (least_cap, least_cap_at) = (cap, Some(i));
+                    }
                     if cap < u {
                         u = cap;
                         bound_by = Some(i);
@@ -336,11 +345,12 @@ pub fn exact_lambda_by(
         // A cap met on the way that is below where this search started: the search from there.
         let from = u_flow.min(u_cap).min(least_cap);
         match found {
-            _ if from < start => start = from,
+            _ if from < start => {
+                start = from;
+                start_by = if from == least_cap { least_cap_at } else { start_by };
+            }
             Some(u) => {
-                if bound_by.is_some() {
-                    *binding = bound_by;
-                }
+                *binding = bound_by;
                 return ExactLambda::Found(1.0 / u);
             }
             None => return ExactLambda::Infeasible,
@@ -387,9 +397,9 @@ mod tests {
 
     proptest::proptest! {
         /// The integer-key order is `total_cmp`'s, descending, ties in index order: signed
-        /// zeros, negatives and repeats included.
+        /// zeros, negatives, repeats, infinities and NaNs of either sign included.
         #[test]
-        fn flow_order_is_the_total_order_descending(v in proptest::collection::vec(proptest::prop_oneof![-3.0f64..3.0, proptest::strategy::Just(0.0), proptest::strategy::Just(-0.0), proptest::strategy::Just(1.5)], 0..80)) {
+        fn flow_order_is_the_total_order_descending(v in proptest::collection::vec(proptest::prop_oneof![-3.0f64..3.0, proptest::strategy::Just(0.0), proptest::strategy::Just(-0.0), proptest::strategy::Just(1.5), proptest::strategy::Just(f64::INFINITY), proptest::strategy::Just(f64::NEG_INFINITY), proptest::strategy::Just(f64::NAN), proptest::strategy::Just(-f64::NAN)], 0..80)) {
             let mut expected: Vec<usize> = (0..v.len()).collect();
             expected.sort_by(|&a, &b| v[b].total_cmp(&v[a]).then(a.cmp(&b)));
             proptest::prop_assert_eq!(flow_order(&v), expected);
@@ -472,6 +482,35 @@ mod tests {
                 assert!(margins.iter().all(|m| *m <= 0.0), "payload {payload}, step {step}: infeasible at the carried λ");
                 let b = hints.binding.expect("a limit binds somewhere");
                 assert!(margins[b] > -1e-6, "payload {payload}, step {step}: sample {b} is not on its limit ({})", margins[b]);
+            }
+        }
+    }
+
+    #[test]
+    fn the_binding_hint_names_the_limit_that_set_lambda() {
+        // A closed-form cap on one sample (as the tip-over limit gives) set below the pumps' λ:
+        // the hint names that sample, fresh or after an uncapped search left another there, and
+        // the next search starts there and finds the same λ. Without the cap it names a sample
+        // on its circuit limit.
+        let m = Machine::bundled().unwrap();
+        let hyd = &m.hydraulics;
+        let chain = m.chain_with_payload(500.0);
+        let tr = Trajectory::new(&table_4_2(), &[0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43]);
+        let p = Prepared::new(&chain, hyd, &tr, &tr.sample_points(8));
+        let need: Vec<f64> = p.samples.iter().map(|s| unit_flow_need(hyd, &s.state, s.jacobians)).collect();
+        let free = p.exact_lambda(hyd).unwrap();
+        let mut hints = LambdaHints::default();
+        assert_eq!(exact_lambda_by(hyd, &need, |i| Some((p.samples[i], f64::INFINITY)), f64::INFINITY, 0.0, &mut hints), ExactLambda::Found(free));
+        let b = hints.binding.expect("the pumps bind somewhere");
+        assert!(hyd.margin(&p.samples[b].demand(hyd, 1.0 / free)) > -1e-6, "sample {b} is not on its limit");
+        let capped = (b + p.samples.len() / 2) % p.samples.len();
+        let cap_of = |i: usize| if i == capped { 0.8 / free } else { f64::INFINITY };
+        for mut h in [LambdaHints::default(), hints.clone()] {
+            for _ in 0..2 {
+                let r = exact_lambda_by(hyd, &need, |i| Some((p.samples[i], cap_of(i))), f64::INFINITY, 0.0, &mut h);
+                let ExactLambda::Found(l) = r else { panic!("{r:?}") };
+                assert!((l * 0.8 / free - 1.0).abs() <= 1e-12, "λ {l} against the cap's {}", free / 0.8);
+                assert_eq!(h.binding, Some(capped));
             }
         }
     }
