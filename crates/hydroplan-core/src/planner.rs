@@ -574,7 +574,8 @@ struct Converter<'a> {
     method: LambdaMethod,
     boxes: Option<BoxLimits>,
     min_tip_margin: Option<f64>,
-    /// Spool guesses per sample point, carried between evaluations (`Prepared::exact_lambda_hinted`).
+    /// Spool guesses per sample point and the sample that bound λ, carried between evaluations
+    /// (`Prepared::exact_lambda_hinted`).
     hints: &'a RefCell<scaling::LambdaHints>,
 }
 
@@ -644,8 +645,9 @@ impl Converter<'_> {
     /// The exact λ of [`Converter::lambda_within`] with a cutoff, each sample's dynamics run
     /// only when the search first looks at it ([`scaling::exact_lambda_by`]): a candidate proved
     /// slower than the cutoff after a few samples costs a few samples' dynamics. The same λ as
-    /// the eager path with the same hints where one is found, and a rejection wherever the eager path would reject
-    /// (holding and tip-over at rest are checked as each sample is prepared).
+    /// the eager path with the same hints where one is found, and a rejection wherever the
+    /// eager path would reject (holding and tip-over at rest are checked as each sample is
+    /// prepared).
     fn exact_lambda_lazily(&self, tr: Trajectory, pts: &[(usize, f64)], u_floor: f64) -> std::result::Result<(f64, Trajectory), Reject> {
         let hyd = &self.machine.hydraulics;
         let states: Vec<JointState> = pts.iter().map(|&(seg, tau)| tr.at_segment(seg, tau)).collect();
