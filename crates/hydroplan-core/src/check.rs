@@ -96,7 +96,7 @@ pub fn check_path(machine: &Machine, req: &PlanRequest, scene: &Scene) -> Result
             }
         }
     }
-    let measured: Vec<_> = samples.iter().map(|&(t, s)| (t, s, geometry.clearance(machine, &cell, &s.pos))).collect();
+    let measured = geometry.measure(machine, &cell, &samples);
     report.least_clearance_m = measured.iter().filter_map(|(_, _, c)| c.as_ref()).map(|c| c.distance_m).reduce(f64::min);
     report.collision = geometry.check_measured_motion(machine, &cell, req.options.clearance_margin_m, &measured, &|t| tr.at(t)).map(|hit| collision_error(hit, &knot_times, req.options.clearance_margin_m));
     Ok(report)

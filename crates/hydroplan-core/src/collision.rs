@@ -314,8 +314,13 @@ impl ArmGeometry {
     /// the last of `samples` (time and state, sorted by time); `state_at` evaluates the motion
     /// anywhere, for the spans the sweep bound cannot clear. Returns the first contact.
     pub fn check_motion(&self, machine: &Machine, cell: &Cell, margin_m: f64, samples: &[(f64, JointState)], state_at: &dyn Fn(f64) -> JointState) -> Option<Contact> {
-        let measured: Vec<(f64, JointState, Option<Clearance>)> = samples.iter().map(|&(t, s)| (t, s, self.clearance(machine, cell, &s.pos))).collect();
-        self.check_measured_motion(machine, cell, margin_m, &measured, state_at)
+        self.check_measured_motion(machine, cell, margin_m, &self.measure(machine, cell, samples), state_at)
+    }
+
+    /// Each of `samples` (time and state) with its clearance ([`ArmGeometry::clearance`]), as
+    /// [`ArmGeometry::check_measured_motion`] takes them.
+    pub fn measure(&self, machine: &Machine, cell: &Cell, samples: &[(f64, JointState)]) -> Vec<(f64, JointState, Option<Clearance>)> {
+        samples.iter().map(|&(t, s)| (t, s, self.clearance(machine, cell, &s.pos))).collect()
     }
 
     /// [`ArmGeometry::check_motion`] on samples whose clearances ([`ArmGeometry::clearance`])

@@ -671,11 +671,8 @@ mod tests {
         for (i, j) in tilted.joints.iter_mut().enumerate() {
             j.parent_from_joint.rotation = UnitQuaternion::from_euler_angles(0.3 * i as f64 - 0.2, 0.1, -0.4 + 0.25 * i as f64);
         }
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
-        };
+        let mut uniform = crate::test_support::lcg(7);
+        let mut rnd = move || uniform() * 4.0 - 2.0;
         for c in [&upright, &tilted] {
             for _ in 0..2000 {
                 let (q, qd, qdd) = ([rnd(), rnd(), rnd()], [rnd(), rnd(), rnd()], [rnd(), rnd(), rnd()]);

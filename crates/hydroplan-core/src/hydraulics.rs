@@ -763,10 +763,8 @@ impl Hydraulics {
         if self.crossover_on() {
             return (self.margin(d), [f64::NAN; 3]);
         }
-        let q_need = Self::need(d, Mode::Thesis);
-        let (valves, sum) = self.lines_near(d, q_need, guess);
-        let flow = q_need / self.pump.flow(sum) - 1.0;
-        (f64::INFINITY.min(flow.max(self.relief_ratio(&valves) - 1.0)), valves.map(|v| v.spool))
+        let c = self.circuit_near(d, Self::need(d, Mode::Thesis), Mode::Thesis, guess);
+        (f64::INFINITY.min(self.margin_of(d, Mode::Thesis, &c)), c.valves.map(|v| v.spool))
     }
 
     /// An upper bound on [`Hydraulics::margin`] from guessed spool displacements (swing, boom,
@@ -830,10 +828,7 @@ impl Hydraulics {
 
     /// [`Hydraulics::margin`] in one mode.
     fn margin_in(&self, d: &CircuitDemand, mode: Mode) -> f64 {
-        let q_need = Self::need(d, mode);
-        let c = self.circuit(d, q_need, mode);
-        let flow = q_need / self.pump.flow(c.sum) - 1.0;
-        flow.max(self.relief_ratio(&c.valves) - 1.0)
+        self.margin_of(d, mode, &self.circuit(d, Self::need(d, mode), mode))
     }
 
     /// k = k1 k2 of Sec. 3.2.1 at one instant, from the flow available at the pressures the
@@ -1384,11 +1379,7 @@ mod tests {
         // feasibility of most feasible demands from the solved spools of a nearby one.
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
-        let mut seed = 1999u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::test_support::lcg(1999);
         let (mut proved, mut feasible) = (0, 0);
         for _ in 0..4000 {
             let (q1, q2) = (-0.4 + 1.0 * rnd(), -2.5 + 1.8 * rnd());
@@ -1421,11 +1412,7 @@ mod tests {
         // the solved margin, and it proves most demands with a margin above 1 infeasible.
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::test_support::lcg(7);
         let (mut far, mut proved, mut feasible) = (0, 0, 0);
         for _ in 0..4000 {
             let (q1, q2) = (-0.4 + 1.0 * rnd(), -2.5 + 1.8 * rnd());
@@ -1442,14 +1429,6 @@ mod tests {
             }
         }
         assert!(feasible > 100 && far > 100 && proved * 2 >= far, "{proved} of {far} proved infeasible ({feasible} feasible)");
-    }
-
-    /// Uniform numbers in [0, 1) from a fixed seed (a linear congruential generator).
-    fn lcg(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        }
     }
 
     /// Valve n % 3 with a random load, speed, direction, supply and downstream pressure.
@@ -1471,7 +1450,7 @@ mod tests {
         // Every valve, random loads, speeds, directions and supplies: the same spool and pressures.
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
-        let mut rnd = lcg(42);
+        let mut rnd = crate::test_support::lcg(42);
         let mut worst = 0.0f64;
         for n in 0..20000 {
             let (valve, d, q_supply, p_down) = random_valve_case(h, n, &mut rnd);
@@ -1496,7 +1475,7 @@ mod tests {
         // the solve's tolerance, and the margins built on such solves agree with the cold ones.
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
-        let mut rnd = lcg(7);
+        let mut rnd = crate::test_support::lcg(7);
         let mut warm_started = 0;
         for n in 0..20000 {
             let (valve, d, q_supply, p_down) = random_valve_case(h, n, &mut rnd);

@@ -170,8 +170,12 @@ impl Prepared {
     /// 1/`u_floor`: the speed factor u the search holds only ever falls, so once it is below
     /// `u_floor` the answer is known to be [`ExactLambda::Above`] and the search stops there.
     pub fn exact_lambda_within(&self, hyd: &Hydraulics, u_cap: f64, u_floor: f64, hints: &mut LambdaHints) -> ExactLambda {
-        let unit_need: Vec<f64> = self.samples.iter().map(|s| unit_flow_need(hyd, &s.state, s.jacobians)).collect();
-        exact_lambda_by(hyd, &unit_need, |i| Some((self.samples[i], f64::INFINITY)), u_cap, u_floor, hints)
+        exact_lambda_by(hyd, &self.unit_needs(hyd), |i| Some((self.samples[i], f64::INFINITY)), u_cap, u_floor, hints)
+    }
+
+    /// Each sample's Q_need at unit speed ([`unit_flow_need`]), as [`exact_lambda_by`] takes them.
+    pub fn unit_needs(&self, hyd: &Hydraulics) -> Vec<f64> {
+        self.samples.iter().map(|s| unit_flow_need(hyd, &s.state, s.jacobians)).collect()
     }
 }
 
@@ -412,7 +416,7 @@ mod tests {
         let hyd = &m.hydraulics;
         for payload in [0.0, 500.0, 5000.0] {
             let chain = m.chain_with_payload(payload);
-            let tr = Trajectory::new(&table_4_2(), &[0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43]);
+            let tr = Trajectory::new(&table_4_2(), &crate::reference::V0_LOWER_BOUND_S);
             let pts = tr.sample_points(12);
             let lam = Prepared::new(&chain, hyd, &tr, &pts).exact_lambda(hyd).unwrap();
             // Re-sample the scaled trajectory from scratch: feasible everywhere, binding once.
@@ -437,10 +441,10 @@ mod tests {
         let hyd = &m.hydraulics;
         for payload in [0.0, 2000.0] {
             let chain = m.chain_with_payload(payload);
-            let tr = Trajectory::new(&table_4_2(), &[0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43]);
+            let tr = Trajectory::new(&table_4_2(), &crate::reference::V0_LOWER_BOUND_S);
             let p = Prepared::new(&chain, hyd, &tr, &tr.sample_points(8));
             let n = p.samples.len();
-            let need: Vec<f64> = p.samples.iter().map(|s| unit_flow_need(hyd, &s.state, s.jacobians)).collect();
+            let need = p.unit_needs(hyd);
             let free = p.exact_lambda(hyd).unwrap();
             for (capped, factor) in [(None, 1.0), (Some(n - 3), 0.7), (Some(5), 0.95), (Some(n / 2), 1.5)] {
                 let cap_of = |i: usize| if Some(i) == capped { factor / free } else { f64::INFINITY };
@@ -471,7 +475,7 @@ mod tests {
             let mut hints = LambdaHints::default();
             for step in 0..12 {
                 let wobble = |k: usize| 1.0 + 0.04 * ((step * 7 + k * 3) as f64).sin();
-                let h: Vec<f64> = [0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43].iter().enumerate().map(|(k, h)| h * wobble(k)).collect();
+                let h: Vec<f64> = crate::reference::V0_LOWER_BOUND_S.iter().enumerate().map(|(k, h)| h * wobble(k)).collect();
                 let tr = Trajectory::new(&table_4_2(), &h);
                 let p = Prepared::new(&chain, hyd, &tr, &tr.sample_points(8));
                 let fresh = p.exact_lambda(hyd).unwrap();
@@ -495,9 +499,9 @@ mod tests {
         let m = Machine::bundled().unwrap();
         let hyd = &m.hydraulics;
         let chain = m.chain_with_payload(500.0);
-        let tr = Trajectory::new(&table_4_2(), &[0.43, 0.42, 0.67, 0.75, 0.81, 0.6, 0.43]);
+        let tr = Trajectory::new(&table_4_2(), &crate::reference::V0_LOWER_BOUND_S);
         let p = Prepared::new(&chain, hyd, &tr, &tr.sample_points(8));
-        let need: Vec<f64> = p.samples.iter().map(|s| unit_flow_need(hyd, &s.state, s.jacobians)).collect();
+        let need = p.unit_needs(hyd);
         let free = p.exact_lambda(hyd).unwrap();
         let mut hints = LambdaHints::default();
         assert_eq!(exact_lambda_by(hyd, &need, |i| Some((p.samples[i], f64::INFINITY)), f64::INFINITY, 0.0, &mut hints), ExactLambda::Found(free));

@@ -231,14 +231,14 @@ impl TipSample {
         let w = -at_rest.force.z;
         let mut restoring = [0.0; LINES];
         // Each line's margin R_i / (W d_i) against the minimum without dividing (W d_i > 0); the
-        // least margin itself only when it is short.
+        // least margin itself ([`TipSample::margin`] at rest) only when it is short.
         let mut short = !(w > 0.0);
         for (r, l) in restoring.iter_mut().zip(&st.lines) {
             *r = Stability::restoring(l, &at_rest);
             short |= !(*r >= min_margin * (w * l.centre_distance));
         }
         if short {
-            let static_margin = if w > 0.0 { restoring.iter().zip(&st.lines).map(|(r, l)| r / (w * l.centre_distance)).fold(f64::INFINITY, f64::min) } else { f64::NEG_INFINITY };
+            let static_margin = self.margin(st, 0.0);
             if !(static_margin >= min_margin) {
                 return Err(static_margin);
             }
@@ -391,11 +391,7 @@ mod tests {
         // the fixed-size limit (one division) gives the general limit's speed or static margin.
         let m = Machine::bundled().unwrap();
         let st = &m.stability;
-        let mut seed = 3u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::test_support::lcg(3);
         let (mut bounded, mut short) = (0, 0);
         for n in 0..3000 {
             let chain = m.chain_with_payload(4000.0 * rnd());

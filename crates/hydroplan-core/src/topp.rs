@@ -962,18 +962,29 @@ const LOOKAHEAD_STEPS: usize = 400;
 fn jerk_window(d1: &Joints, d2: &Joints, d3: &Joints, v: f64, a: f64, bound: &Joints) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (-S3_CAP, S3_CAP);
     for j in 0..3 {
-        let c = 3.0 * d2[j] * v * a + d3[j] * v * v * v;
+        let c = shape_jerk(d2[j], d3[j], v, a);
         if d1[j].abs() < 1e-12 {
             if c.abs() > bound[j] {
                 return None;
             }
             continue;
         }
-        let (e1, e2) = ((-bound[j] - c) / d1[j], (bound[j] - c) / d1[j]);
-        lo = lo.max(e1.min(e2));
-        hi = hi.min(e1.max(e2));
+        let (l, h) = joint_s3_window(d1[j], c, bound[j]);
+        lo = lo.max(l);
+        hi = hi.min(h);
     }
     (lo <= hi).then_some((lo, hi))
+}
+
+/// The shape terms of one joint's jerk, 3 θ'' ṡ s̈ + θ''' ṡ³ (what θ' s⃛ adds to).
+fn shape_jerk(d2: f64, d3: f64, v: f64, a: f64) -> f64 {
+    3.0 * d2 * v * a + d3 * v * v * v
+}
+
+/// The s⃛ keeping one joint's jerk θ' s⃛ + c within ±bound (θ' ≠ 0): (lowest, highest).
+fn joint_s3_window(d1: f64, c: f64, bound: f64) -> (f64, f64) {
+    let (e1, e2) = ((-bound - c) / d1, (bound - c) / d1);
+    (e1.min(e2), e1.max(e2))
 }
 
 /// ≤ 0 where the jerk window at (ṡ, s̈) is not empty ([`jerk_window`]): for every pair of joints
@@ -997,7 +1008,7 @@ fn jerk_state_margin(d1: &Joints, d2: &Joints, d3: &Joints, v: f64, a: f64, boun
     let mut w = [(0.0, 0.0, 0.0); 3];
     let mut m = (0..3).map(|j| d3[j].abs() * v * v * v / bound[j] - 1.0).fold(f64::NEG_INFINITY, f64::max);
     for j in 0..3 {
-        let c = 3.0 * d2[j] * v * a + d3[j] * v * v * v;
+        let c = shape_jerk(d2[j], d3[j], v, a);
         if d1[j] * d2[j] < 0.0 {
             m = m.max(c.abs() / bound[j] - 1.0);
         }
@@ -1006,8 +1017,8 @@ fn jerk_state_margin(d1: &Joints, d2: &Joints, d3: &Joints, v: f64, a: f64, boun
             w[j] = (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
             continue;
         }
-        let (e1, e2) = ((-bound[j] - c) / d1[j], (bound[j] - c) / d1[j]);
-        w[j] = (e1.min(e2), e1.max(e2), 2.0 * bound[j] / d1[j].abs());
+        let (lo, hi) = joint_s3_window(d1[j], c, bound[j]);
+        w[j] = (lo, hi, 2.0 * bound[j] / d1[j].abs());
     }
     for (lo, _, wl) in &w {
         for (_, hi, wh) in &w {
@@ -1040,6 +1051,11 @@ impl Step {
             self.a + t * (self.j0 + 0.5 * q * t),
             self.j0 + q * t,
         ]
+    }
+
+    /// The local time at which the step has moved ds along the path ([`quartic_time`]).
+    fn time_at(&self, ds: f64) -> f64 {
+        quartic_time(self.v, self.a, self.j0, (self.j1 - self.j0) / self.tau, ds, self.tau)
     }
 
     /// (ṡ, s̈) at the step's end.
@@ -1160,8 +1176,7 @@ impl JerkPass<'_> {
         if v1 < -1e-9 * (st.v + 1.0) || [0.25, 0.5, 0.75].iter().any(|f| st.at(f * st.tau)[1] < 0.0) {
             return Err(Miss::Stop);
         }
-        let tm = quartic_time(st.v, st.a, st.j0, (st.j1 - st.j0) / st.tau, m.s - p.s, st.tau);
-        let [_, vm, am, jm] = st.at(tm);
+        let [_, vm, am, jm] = st.at(st.time_at(m.s - p.s));
         self.jerk_ok(m, &self.d3[i][1], vm, am, jm)?;
         // And at every eighth of the step's time, on the spline piece itself: where θ' changes
         // fast (near the spline's ends) the jerk between the points above bends away from them.
@@ -1188,7 +1203,7 @@ impl JerkPass<'_> {
             return Err(Miss::Other);
         }
         for (k, p4) in self.quarters[i].iter().enumerate() {
-            let [_, v4, a4, _] = st.at(quartic_time(st.v, st.a, st.j0, (st.j1 - st.j0) / st.tau, p4.s - p.s, st.tau));
+            let [_, v4, a4, _] = st.at(st.time_at(p4.s - p.s));
             if !self.limits.admits(p4, v4 * v4, a4, &self.hints[2 * n + 1 + 2 * i + k]) {
                 return Err(Miss::Other);
             }
