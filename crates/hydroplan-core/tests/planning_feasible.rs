@@ -29,7 +29,10 @@ fn example1_plan_is_feasible_passes_every_knot_and_beats_its_start() {
     // (its law is planned 3e-4 inside the circuit's limits).
     let tightest = p.samples().iter().map(|s| s.hydraulics.q_need / s.hydraulics.q_available).fold(0.0, f64::max);
     let bound = common::machine().joint_jerk_limit.expect("the bundled machine has motion.toml");
-    let jerk = p.samples().iter().map(|s| (0..3).map(|j| p.jerk_at(s.t)[j].abs() / bound[j]).fold(0.0, f64::max)).fold(0.0, f64::max);
+    let jerk = p.samples().iter().map(|s| {
+        let jk = p.jerk_at(s.t);
+        (0..3).map(|j| jk[j].abs() / bound[j]).fold(0.0, f64::max)
+    }).fold(0.0, f64::max);
     assert!(tightest > 1.0 - 1e-6 || jerk > 1.0 - 1e-5, "limit never binds: max Q_need/Q_avail = {tightest}, jerk / bound {jerk}");
     for (k, t) in p.knot_times().iter().enumerate() {
         let s = p.at(*t);
