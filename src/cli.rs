@@ -85,6 +85,11 @@ enum Command {
     /// work cell: a joint-space roadmap searched in the order of a lower bound, each candidate
     /// fully planned, the best polished; prints the taught and the route's time.
     Route(RouteArgs),
+    /// Plan as `plan` does (with every flag of plan), then fly the plan through the dynamic
+    /// model of the machine (oil compressibility, valve lags, pump regulator, relief valves):
+    /// how far the grapple strays from the planned path, the pressures, the pumps' energy.
+    /// --csv and --json write the simulation's samples and summary.
+    Simulate(crate::simulate::SimulateArgs),
     /// Reproduce the thesis's studies.
     #[command(subcommand)]
     Study(Study),
@@ -185,25 +190,25 @@ enum OnOff {
 }
 
 #[derive(Debug, Args)]
-struct PlanArgs {
+pub(crate) struct PlanArgs {
     /// Preset: a file, or a bundled name (`hydroplan presets` lists them).
-    preset: String,
+    pub(crate) preset: String,
     /// How far the planner may move each inner knot (m) to shorten the motion and keep it clear
     /// of the work cell; overrides the preset's `knot_tolerance_m`.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     knot_tolerance: Option<f64>,
     /// Payload at the grapple (kg); overrides the preset's.
     #[arg(long, value_name = "KG", allow_hyphen_values = true)]
-    payload: Option<f64>,
+    pub(crate) payload: Option<f64>,
     /// Re-sample the path to this many knots (equal arc length).
     #[arg(long, value_name = "N")]
     knots: Option<usize>,
     /// Write the plan as JSON here.
     #[arg(long, value_name = "FILE")]
-    json: Option<PathBuf>,
+    pub(crate) json: Option<PathBuf>,
     /// Write the plan's samples as CSV here.
     #[arg(long, value_name = "FILE")]
-    csv: Option<PathBuf>,
+    pub(crate) csv: Option<PathBuf>,
     /// Timing of the reported motion: optimal (time-optimal along the spline) or constant (λ).
     #[arg(long, value_enum, default_value_t = TimingArg::Optimal)]
     timing: TimingArg,
@@ -450,6 +455,7 @@ fn run(cli: Cli) -> Result<()> {
             })
         }
         Some(Command::Plan(a)) => plan_cmd(&files, &a),
+        Some(Command::Simulate(a)) => crate::simulate::simulate_cmd(&files, &a),
         Some(Command::Route(a)) => route_cmd(&files, &a),
         Some(Command::Presets) => list_presets(&files),
         Some(Command::Check(a)) => check_cmd(&files, &a),
@@ -473,7 +479,7 @@ fn run(cli: Cli) -> Result<()> {
 
 /// Where the machine and the presets come from: the bundled ones unless overridden.
 #[derive(Debug, Clone, Default)]
-struct Files {
+pub(crate) struct Files {
     machine: Option<PathBuf>,
     presets: Option<PathBuf>,
 }
@@ -613,7 +619,8 @@ fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(" ")
 }
 
-fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+/// Plans a preset as `plan` does with its flags: the machine, the preset, the plan.
+pub(crate) fn planned(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, Plan)> {
     let (machine, preset) = load(files, &a.preset)?;
     let payload = a.payload.unwrap_or(preset.payload_kg);
     let knots = knots_for(&machine, &preset, a.knots)?;
@@ -643,6 +650,12 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
         Some(_) => plan(&machine, &req, &Progress::none())?,
         None => plan_with_progress(&machine, &req, "planning")?,
     };
+    Ok((machine, preset, p))
+}
+
+fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+    let (machine, preset, p) = planned(files, a)?;
+    let payload = p.payload_kg;
     let name = preset.name.clone().unwrap_or_else(|| a.preset.clone());
     println!("{name}");
     let crossover = p.options.crossover.unwrap_or(machine.hydraulics.crossover_on());

@@ -197,6 +197,14 @@ pub enum Error {
     /// The run was cancelled by the caller.
     #[error("planning cancelled")]
     Cancelled,
+    /// The dynamic twin's solver could not fly the plan.
+    #[error("the dynamic simulation stopped at t = {t_s:.3} s: {reason}")]
+    Simulation {
+        /// Time reached (s).
+        t_s: f64,
+        /// The solver's message.
+        reason: String,
+    },
 }
 
 /// A `std::io::Error` kept as the source of [`Error::Io`], shared so that the error stays

@@ -7,7 +7,7 @@
 //! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); [`stability`]
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
 //! the time-optimal parameterization along the path; plus
-//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, and [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths).
+//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, and [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths); and (ours) [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's fluid dynamics, which the thesis leaves out).
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -46,6 +46,7 @@ pub mod spline;
 pub mod stability;
 pub mod teleop;
 pub mod topp;
+pub mod twin;
 
 pub use check::{CheckReport, check_path};
 pub use collision::{Obstacle, Scene};

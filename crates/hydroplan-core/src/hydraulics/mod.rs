@@ -22,6 +22,7 @@ pub use valve::{Valve, ValveInput, ValveState};
 
 use crate::actuator::{Cylinder, Demand, SwingMotor};
 use crate::kinematics::Joints;
+use crate::twin::{DynamicParams, FeedbackGains};
 
 /// The whole circuit of Fig. 3.1: pumps, three valves, three actuators (SI units throughout).
 #[derive(Debug, Clone, PartialEq)]
@@ -46,6 +47,10 @@ pub struct Hydraulics {
     pub crossover: Option<Crossover>,
     /// The valves' first-order input stage (the remark closing Sec. 3.2.1), the same for all three.
     pub valve_input: ValveInput,
+    /// The dynamic twin's compliances, regulator, relief and make-up valves, damping (`[dynamics]`).
+    pub dynamics: DynamicParams,
+    /// The twin's PI gains on the joint angles (`[feedback]`).
+    pub feedback: FeedbackGains,
 }
 
 /// What the three actuators ask at one instant (index 0 swing, 1 boom, 2 stick).

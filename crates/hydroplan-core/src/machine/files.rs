@@ -12,6 +12,7 @@ use crate::actuator::{Cylinder, SwingMotor};
 use crate::error::{Error, Result, line_col};
 use crate::hydraulics::{Crossover, Hydraulics, PumpCurve, Table, Valve, ValveInput};
 use crate::kinematics::Joints;
+use crate::twin::{DynamicParams, FeedbackGains};
 
 use super::machine_err;
 
@@ -28,6 +29,34 @@ pub(super) struct HydraulicsFile {
     #[serde(default)]
     crossover: Option<CrossoverFile>,
     valve_input: ValveInputFile,
+    dynamics: DynamicsFile,
+    feedback: FeedbackFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DynamicsFile {
+    bulk_modulus_mpa: f64,
+    pump_line_volume_l: f64,
+    valve_passage_volume_l: f64,
+    hose_volume_swing_l: f64,
+    hose_volume_boom_l: f64,
+    hose_volume_stick_l: f64,
+    pump_regulator_time_constant_s: f64,
+    relief_override_mpa: f64,
+    relief_full_flow_lpm: f64,
+    makeup_area_mm2: f64,
+    laminar_below_mpa: f64,
+    damping_boom_kn_s_m: f64,
+    damping_stick_kn_s_m: f64,
+    damping_swing_knm_s_rad: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FeedbackFile {
+    kp_v_per_deg: [f64; 3],
+    ki_v_per_deg_s: [f64; 3],
 }
 
 #[derive(Debug, Deserialize)]
@@ -269,6 +298,64 @@ pub(super) fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, Str
             gain_per_volt: positive("valve_input.gain_per_volt", f.valve_input.gain_per_volt)?,
             time_constant_s: positive("valve_input.time_constant_s", f.valve_input.time_constant_s)?,
         },
+        dynamics: dynamics_from_file(&f.dynamics)?,
+        feedback: feedback_from_file(&f.feedback)?,
+    })
+}
+
+/// `[dynamics]` in SI units; every value must be positive (the damping may be zero).
+fn dynamics_from_file(d: &DynamicsFile) -> Result<DynamicParams, String> {
+    let positive = |key: &str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("dynamics.{key} must be a positive number, got {v}"))
+        }
+    };
+    let at_least_zero = |key: &str, v: f64| {
+        if v >= 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("dynamics.{key} must be zero or more, got {v}"))
+        }
+    };
+    let litres = |key: &str, v: f64| positive(key, v).map(|v| v * 1e-3);
+    Ok(DynamicParams {
+        bulk_modulus: mpa(positive("bulk_modulus_mpa", d.bulk_modulus_mpa)?),
+        pump_line_volume: litres("pump_line_volume_l", d.pump_line_volume_l)?,
+        valve_passage_volume: litres("valve_passage_volume_l", d.valve_passage_volume_l)?,
+        hose_volume: [
+            litres("hose_volume_swing_l", d.hose_volume_swing_l)?,
+            litres("hose_volume_boom_l", d.hose_volume_boom_l)?,
+            litres("hose_volume_stick_l", d.hose_volume_stick_l)?,
+        ],
+        pump_regulator_time_constant: positive("pump_regulator_time_constant_s", d.pump_regulator_time_constant_s)?,
+        relief_override: mpa(positive("relief_override_mpa", d.relief_override_mpa)?),
+        relief_full_flow: positive("relief_full_flow_lpm", d.relief_full_flow_lpm)? / 60_000.0,
+        makeup_area: positive("makeup_area_mm2", d.makeup_area_mm2)? * 1e-6,
+        laminar_below: mpa(positive("laminar_below_mpa", d.laminar_below_mpa)?),
+        damping: [
+            at_least_zero("damping_swing_knm_s_rad", d.damping_swing_knm_s_rad)? * 1e3,
+            at_least_zero("damping_boom_kn_s_m", d.damping_boom_kn_s_m)? * 1e3,
+            at_least_zero("damping_stick_kn_s_m", d.damping_stick_kn_s_m)? * 1e3,
+        ],
+    })
+}
+
+/// `[feedback]` per radian; gains must be zero or more.
+fn feedback_from_file(f: &FeedbackFile) -> Result<FeedbackGains, String> {
+    let per_rad = |key: &str, g: [f64; 3]| {
+        if g.iter().all(|v| *v >= 0.0 && v.is_finite()) {
+            Ok(g.map(|v| v.to_degrees()))
+        } else {
+            Err(format!(
+                "feedback.{key} must be three numbers of zero or more, got {g:?}"
+            ))
+        }
+    };
+    Ok(FeedbackGains {
+        kp: per_rad("kp_v_per_deg", f.kp_v_per_deg)?,
+        ki: per_rad("ki_v_per_deg_s", f.ki_v_per_deg_s)?,
     })
 }
 
@@ -298,6 +385,50 @@ mod tests {
             matches!(&err, Error::Machine { path, .. } if path == &dir.join(HYDRAULICS_FILE)),
             "{err}"
         );
+    }
+
+    #[test]
+    fn bad_dynamic_parameters_are_refused_naming_the_key() {
+        let good = MachineSources::bundled().text(HYDRAULICS_FILE).unwrap().to_string();
+        for (from, to, key) in [
+            (
+                "bulk_modulus_mpa = 1400.0",
+                "bulk_modulus_mpa = 0.0",
+                "dynamics.bulk_modulus_mpa",
+            ),
+            (
+                "hose_volume_boom_l = 2.0",
+                "hose_volume_boom_l = -2.0",
+                "dynamics.hose_volume_boom_l",
+            ),
+            (
+                "pump_line_volume_l = 1.5",
+                "pump_line_volume_l = nan",
+                "dynamics.pump_line_volume_l",
+            ),
+            (
+                "damping_stick_kn_s_m = 10.0",
+                "damping_stick_kn_s_m = -1.0",
+                "dynamics.damping_stick_kn_s_m",
+            ),
+            (
+                "kp_v_per_deg = [0.5, 0.5, 0.5]",
+                "kp_v_per_deg = [0.5, -0.5, 0.5]",
+                "feedback.kp_v_per_deg",
+            ),
+        ] {
+            let bad = good.replace(from, to);
+            assert_ne!(bad, good, "{from}");
+            let err = Machine::parse(&MachineSources::bundled().with(HYDRAULICS_FILE, bad))
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(key), "{err}");
+        }
+        let missing = good.replace("bulk_modulus_mpa = 1400.0\n", "");
+        let err = Machine::parse(&MachineSources::bundled().with(HYDRAULICS_FILE, missing))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("bulk_modulus_mpa"), "{err}");
     }
 
     #[test]

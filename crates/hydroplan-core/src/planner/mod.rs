@@ -34,7 +34,9 @@ use timing::{feasible_samples, optimal_law};
 
 pub use crate::path::Knots;
 pub(crate) use plan::measure_clearance;
-pub use plan::{HistoryPoint, Plan, RunSummary, Sample, evaluate, evaluate_state, sample_at, valve_voltages};
+pub use plan::{
+    HistoryPoint, Plan, RunSummary, Sample, evaluate, evaluate_state, input_voltages, sample_at, valve_voltages,
+};
 pub use request::{
     Intervals, JerkLimit, LambdaMethod, PlanOptions, PlanRequest, Progress, ProgressEvent, Search, Timing, ValidPath,
     validate,

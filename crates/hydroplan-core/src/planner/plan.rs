@@ -259,11 +259,19 @@ pub fn valve_voltages(input: &ValveInput, samples: &[Sample]) -> Vec<[f64; 3]> {
         })
     };
     let x: Vec<[f64; 3]> = samples.iter().map(signed).collect();
-    let last = samples.len().saturating_sub(1);
-    (0..samples.len())
+    let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    input_voltages(input, &times, &x)
+}
+
+/// Open-loop input voltages u = (x_s + τ ẋ_s) / K of the first-order valve model for spool
+/// displacements `x` at `times` (any number of valves; V), ẋ_s the central difference over the
+/// neighbouring times, one-sided at the ends (0 with a single time).
+pub fn input_voltages<const N: usize>(input: &ValveInput, times: &[f64], x: &[[f64; N]]) -> Vec<[f64; N]> {
+    let last = times.len().saturating_sub(1);
+    (0..times.len())
         .map(|i| {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
-            let dt = samples[b].t - samples[a].t;
+            let dt = times[b] - times[a];
             std::array::from_fn(|j| {
                 let rate = if dt > 0.0 { (x[b][j] - x[a][j]) / dt } else { 0.0 };
                 input.voltage(x[i][j], rate)

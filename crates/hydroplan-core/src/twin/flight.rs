@@ -1,0 +1,362 @@
+//! Flying a plan: the plan's open-loop valve voltages (u = (x_s + τ ẋ_s) / K of its spools, the
+//! remark closing Sec. 3.2.1) drive the dynamic model from the plan's start at rest, alone or
+//! with a PI correction of each spool on its joint's angle; the simulated motion is compared
+//! with the planned one sample by sample, and the pumps' work is accounted for.
+
+use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
+
+use super::model::{Drive, Model, drop_for, holding_pressures, ix, relief_settings, scales};
+use super::{EnergyBudget, EnergyTerm};
+use crate::error::{Error, Result};
+use crate::kinematics::Joints;
+use crate::machine::Machine;
+use crate::planner::{Plan, Sample, evaluate_state, input_voltages, valve_voltages};
+
+/// Spacing of the grid the plan's valve voltages are taken on (s).
+const DRIVE_STEP_S: f64 = 0.005;
+/// Spacing of the reported samples (s).
+const OUTPUT_STEP_S: f64 = 0.01;
+/// Relative tolerance of the integration (every state, the energy quadratures included).
+const RTOL: f64 = 1e-7;
+/// Most solver steps per second of motion (a stalled integration stops with an error).
+const MAX_STEPS_PER_S: f64 = 20_000.0;
+
+/// How the spools are driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Feedback {
+    /// The plan's open-loop voltages alone.
+    #[default]
+    None,
+    /// The open-loop voltages plus a PI correction on each joint's angle error.
+    Pi,
+}
+
+impl Feedback {
+    /// The CLI's name: `none` or `pi`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feedback::None => "none",
+            Feedback::Pi => "pi",
+        }
+    }
+}
+
+/// One reported instant of a flight (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlightSample {
+    /// Time (s).
+    pub t: f64,
+    /// Simulated joint angles (rad).
+    pub joints: Joints,
+    /// Simulated grapple position (m), eq. (A.2).
+    pub xyz: [f64; 3],
+    /// Planned grapple position at the same time (m).
+    pub planned_xyz: [f64; 3],
+    /// Distance between the two (m).
+    pub deviation_m: f64,
+    /// Pump 1 and pump 2 pressures (Pa).
+    pub p1: f64,
+    /// Pump 2 pressure (Pa).
+    pub p2: f64,
+    /// Each pump's flow (m³/s).
+    pub q_pump: f64,
+    /// Flow of all relief valves together (m³/s).
+    pub relief_flow: f64,
+    /// Power of both pumps, (P1 + P2) Q (W).
+    pub pump_power_w: f64,
+    /// Highest pressure of any node: pump lines, passages, actuator ports (Pa).
+    pub max_pressure: f64,
+    /// Simulated spools, signed (swing, boom, stick).
+    pub spools: [f64; 3],
+}
+
+/// A flown plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flight {
+    /// Samples every 10 ms from the start to the plan's end.
+    pub samples: Vec<FlightSample>,
+    /// The plan's motion time (s).
+    pub motion_time_s: f64,
+    /// How the spools were driven.
+    pub feedback: Feedback,
+    /// Largest grapple deviation from the plan (m).
+    pub max_deviation_m: f64,
+    /// Root mean square of the deviation over the samples (m).
+    pub rms_deviation_m: f64,
+    /// Deviation at the plan's end time (m).
+    pub end_deviation_m: f64,
+    /// Highest pressure anywhere in the circuit (Pa).
+    pub max_pressure_pa: f64,
+    /// Largest excess of any node's pressure over its relief setting (Pa; negative: never reached).
+    pub max_over_relief_pa: f64,
+    /// Where the pumps' work went.
+    pub energy: EnergyBudget,
+    /// Solver steps taken.
+    pub steps: usize,
+}
+
+/// The cross-over spools' open-loop voltages (boom cross-over, stick cross-over) at each sample.
+fn cross_over_voltages(machine: &Machine, samples: &[Sample]) -> Vec<[f64; 2]> {
+    let x: Vec<[f64; 2]> = samples
+        .iter()
+        .map(|s| std::array::from_fn(|i| s.hydraulics.crossover.valves[i].spool.clamp(0.0, 1.0)))
+        .collect();
+    let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    input_voltages(&machine.hydraulics.valve_input, &times, &x)
+}
+
+/// The compliance C = V / β of each pressure node (eq. 2.11): pump lines, passages, then each
+/// actuator port, its hose plus the chamber at mid-stroke (the swing motor's own volume is in
+/// its hose figure).
+pub(super) fn compliances(machine: &Machine) -> [f64; ix::PRESSURES] {
+    let h = &machine.hydraulics;
+    let d = &h.dynamics;
+    let beta = d.bulk_modulus;
+    let (line, passage) = (d.pump_line_volume / beta, d.valve_passage_volume / beta);
+    let port = |hose: f64, area: f64, stroke: f64| (hose + 0.5 * area * stroke) / beta;
+    [
+        line,
+        line,
+        passage,
+        passage,
+        passage,
+        d.hose_volume[0] / beta,
+        d.hose_volume[0] / beta,
+        port(d.hose_volume[1], h.boom.area_cap, h.boom.stroke),
+        port(d.hose_volume[1], h.boom.area_rod, h.boom.stroke),
+        port(d.hose_volume[2], h.stick.area_cap, h.stick.stroke),
+        port(d.hose_volume[2], h.stick.area_rod, h.stick.stroke),
+    ]
+}
+
+/// The state at the plan's start: at rest, spools as planned, every open centre passing the
+/// pumps' flow (the stand-by pressures), each actuator holding its load on one side.
+pub(super) fn initial_state(machine: &Machine, model: &Model, first: &Sample) -> [f64; ix::N] {
+    let h = &machine.hydraulics;
+    let (k, pt, lam) = (h.k, h.p_tank, h.dynamics.laminar_below);
+    let mut y = [0.0; ix::N];
+    let theta = first.state.pos;
+    for j in 0..3 {
+        y[ix::THETA + j] = theta[j];
+        // The plan's own spool: at rest, in the dead band (the voltage there also carries the
+        // rate that takes the spool out of it).
+        let v = first.state.vel[j];
+        y[ix::SPOOL + j] = if v == 0.0 {
+            0.0
+        } else {
+            v.signum() * first.hydraulics.valves[j].spool
+        };
+    }
+    let centre = |j: usize| k * h.valves[j].bypass.eval(y[ix::SPOOL + j].abs().min(1.0));
+    let xo_centre = |i: usize| {
+        h.crossover
+            .as_ref()
+            .filter(|_| model.crossover)
+            .map_or(f64::INFINITY, |xo| k * xo.valves[i].bypass.eval(0.0))
+    };
+    // Pumps on their curve at the stand-by pressures: q = f(P1 + P2), a fixed point.
+    let mut q = h.pump.max_flow();
+    let mut nodes = [pt; 5];
+    for _ in 0..100 {
+        let past_boom = pt + drop_for(q, xo_centre(1), lam);
+        let past_stick = pt + drop_for(q, xo_centre(0), lam);
+        let p_stick = past_stick + drop_for(q, centre(2), lam);
+        let p2 = p_stick + drop_for(q, centre(0), lam);
+        let p1 = past_boom + drop_for(q, centre(1), lam);
+        // A centre shut at the start (a spool at full stroke) leaves the pumps at relief.
+        let cap = |p: f64| p.min(h.main_relief);
+        nodes = [
+            cap(p1),
+            cap(p2),
+            cap(p_stick),
+            if model.crossover { cap(past_boom) } else { pt },
+            if model.crossover { cap(past_stick) } else { pt },
+        ];
+        let next = h.pump.flow(p1 + p2);
+        if (next - q).abs() <= 1e-15 {
+            break;
+        }
+        q = next;
+    }
+    y[ix::Q_PUMP] = q;
+    let hold = model.chain.inverse_dynamics(&theta, &[0.0; 3], &[0.0; 3], 1.0);
+    let chambers = holding_pressures(h, &theta, &hold);
+    for (i, p) in nodes.iter().chain(chambers.iter()).enumerate() {
+        y[ix::PRESSURE + i] = *p;
+    }
+    let sc = scales();
+    std::array::from_fn(|i| y[i] / sc[i])
+}
+
+/// Flies `plan` through the dynamic model (with the cross-overs as the plan was made), its
+/// spools driven by the plan's open-loop voltages, with `feedback`.
+pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight> {
+    let overridden;
+    let machine = match plan.options.crossover {
+        Some(on) if on != machine.hydraulics.crossover_on() => {
+            overridden = machine.with_crossover(on);
+            &overridden
+        }
+        _ => machine,
+    };
+    let h = &machine.hydraulics;
+    let chain = machine.chain_with_payload(plan.payload_kg.max(0.0));
+    let duration = plan.duration();
+    let grid = (duration / DRIVE_STEP_S).ceil().max(1.0) as usize;
+    let times: Vec<f64> = (0..=grid).map(|i| duration * i as f64 / grid as f64).collect();
+    let samples: Vec<Sample> = times
+        .iter()
+        .map(|&t| evaluate_state(machine, &chain, t, plan.at(t)))
+        .collect();
+    let main = valve_voltages(&h.valve_input, &samples);
+    let xo = cross_over_voltages(machine, &samples);
+    let volts: Vec<[f64; 5]> = main
+        .iter()
+        .zip(&xo)
+        .map(|(m, x)| [m[0], m[1], m[2], x[0], x[1]])
+        .collect();
+    let reference = |t: f64| plan.at(t.clamp(0.0, duration));
+    let model = Model {
+        hyd: h,
+        chain: &chain,
+        drive: Drive {
+            times: times.clone(),
+            volts: volts.clone(),
+        },
+        reference: (feedback == Feedback::Pi).then_some(&reference as _),
+        compliance: compliances(machine),
+        crossover: h.crossover_on(),
+    };
+    let y0 = initial_state(machine, &model, &samples[0]);
+    let outputs = (duration / OUTPUT_STEP_S).ceil().max(1.0) as usize;
+    let t_out: Vec<f64> = (0..=outputs).map(|i| duration * i as f64 / outputs as f64).collect();
+    let (columns, steps) = integrate(&model, &y0, &t_out)?;
+    let sc = scales();
+    let mut out = Vec::with_capacity(columns.len());
+    let mut max_over_relief = f64::NEG_INFINITY;
+    let reliefs = relief_settings(h);
+    for (t, y) in t_out.iter().zip(&columns) {
+        let mut dy = [0.0; ix::N];
+        let aux = model.rhs(*t, y, &mut dy);
+        let joints: Joints = std::array::from_fn(|j| y[ix::THETA + j]);
+        let xyz = machine.kinematics.forward(&joints);
+        let planned_xyz = machine.kinematics.forward(&plan.at(*t).pos);
+        let pressures: Vec<f64> = (0..ix::PRESSURES)
+            .map(|i| y[ix::PRESSURE + i] * sc[ix::PRESSURE + i])
+            .collect();
+        for (p, r) in pressures.iter().zip(&reliefs) {
+            max_over_relief = max_over_relief.max(p - r);
+        }
+        out.push(FlightSample {
+            t: *t,
+            joints,
+            xyz,
+            planned_xyz,
+            deviation_m: distance(&xyz, &planned_xyz),
+            p1: pressures[0],
+            p2: pressures[1],
+            q_pump: y[ix::Q_PUMP] * sc[ix::Q_PUMP],
+            relief_flow: aux.relief_flow,
+            pump_power_w: aux.pump_power,
+            max_pressure: pressures.iter().fold(f64::NEG_INFINITY, |m, p| m.max(*p)),
+            spools: std::array::from_fn(|j| y[ix::SPOOL + j]),
+        });
+    }
+    let (first, last) = (&columns[0], &columns[columns.len() - 1]);
+    let term = |e: EnergyTerm| (last[ix::ENERGY + e as usize] - first[ix::ENERGY + e as usize]) * 1e3;
+    let ((k0, u0), (k1, u1)) = (model.mechanical_energy(first), model.mechanical_energy(last));
+    let energy = EnergyBudget {
+        pump_work_j: term(EnergyTerm::PumpWork),
+        metering_j: term(EnergyTerm::Metering),
+        open_centres_j: term(EnergyTerm::OpenCentres),
+        relief_j: term(EnergyTerm::Relief),
+        make_up_j: term(EnergyTerm::MakeUp),
+        return_line_j: term(EnergyTerm::ReturnLine),
+        damping_j: term(EnergyTerm::Damping),
+        oil_stored_j: model.oil_energy(last) - model.oil_energy(first),
+        kinetic_j: k1 - k0,
+        potential_j: u1 - u0,
+    };
+    let deviations: Vec<f64> = out.iter().map(|s| s.deviation_m).collect();
+    Ok(Flight {
+        motion_time_s: duration,
+        feedback,
+        max_deviation_m: deviations.iter().fold(0.0, |m: f64, d| m.max(*d)),
+        rms_deviation_m: (deviations.iter().map(|d| d * d).sum::<f64>() / deviations.len() as f64).sqrt(),
+        end_deviation_m: *deviations.last().unwrap_or(&0.0),
+        max_pressure_pa: out.iter().fold(f64::NEG_INFINITY, |m, s| m.max(s.max_pressure)),
+        max_over_relief_pa: max_over_relief,
+        energy,
+        steps,
+        samples: out,
+    })
+}
+
+/// Integrates `model` from `y0` (scaled state) at `t_out[0]` and reports the state at each of
+/// `t_out` (increasing, the first the start), with the solver's step count.
+pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Result<(Vec<[f64; ix::N]>, usize)> {
+    let atol: Vec<f64> = (0..ix::N)
+        .map(|i| match i {
+            i if i < ix::SPOOL => 1e-8,
+            i if i < ix::PRESSURE => 1e-7,
+            i if i < ix::INTEGRAL => 1e-6,
+            i if i < ix::ENERGY => 1e-9,
+            _ => 1e-7,
+        })
+        .collect();
+    let jacobian_base = std::cell::RefCell::new((Vec::<f64>::new(), vec![0.0; ix::N]));
+    let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
+        model.rhs(t, x, y);
+    };
+    // Jacobian–vector product by a forward difference, the base point's value kept between the
+    // columns diffsol asks for at one point.
+    let jvp = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+        let vmax = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        if vmax == 0.0 {
+            y.fill(0.0);
+            return;
+        }
+        let mut base = jacobian_base.borrow_mut();
+        if base.0.as_slice() != x {
+            base.0 = x.to_vec();
+            model.rhs(t, x, &mut base.1);
+        }
+        let xmax = x.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        let eps = 1.5e-8 * (1.0 + xmax) / vmax;
+        let shifted: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + eps * b).collect();
+        let mut f = vec![0.0; ix::N];
+        model.rhs(t, &shifted, &mut f);
+        for i in 0..ix::N {
+            y[i] = (f[i] - base.1[i]) / eps;
+        }
+    };
+    let t0 = t_out[0];
+    let stop = |t: f64, reason: String| Error::Simulation { t_s: t, reason };
+    let start = *y0;
+    let mut problem = OdeBuilder::<NalgebraMat<f64>>::new()
+        .t0(t0)
+        .rtol(RTOL)
+        .atol(atol)
+        .h0(1e-5)
+        .rhs_implicit(rhs, jvp)
+        .init(move |_p, _t, y: &mut [f64]| y.copy_from_slice(&start), ix::N)
+        .build()
+        .map_err(|e| stop(t0, e.to_string()))?;
+    let span = t_out.last().map_or(0.0, |t| t - t0);
+    problem.ode_options.max_number_timesteps = (MAX_STEPS_PER_S * span.max(1.0)) as usize;
+    let mut solver = problem.bdf::<NalgebraLU<f64>>().map_err(|e| stop(t0, e.to_string()))?;
+    let (ys, _) = solver
+        .solve_dense(&t_out[1..])
+        .map_err(|e| stop(solver.state().t, e.to_string()))?;
+    let steps = solver.get_statistics().number_of_steps;
+    let columns = std::iter::once(*y0)
+        .chain((0..t_out.len() - 1).map(|c| std::array::from_fn(|i| ys[(i, c)])))
+        .collect();
+    Ok((columns, steps))
+}
+
+/// Euclidean distance between two points (m).
+fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}

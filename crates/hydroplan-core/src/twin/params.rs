@@ -1,0 +1,37 @@
+//! The dynamic twin's parameters (`[dynamics]` and `[feedback]` of the hydraulics file, in SI
+//! units): the compliances C = V / β of eq. (2.11), the pump regulator's lag, the relief,
+//! check and make-up valves, the damping d of eq. (2.15), the PI gains.
+
+/// Parameters of the dynamic model that the steady-state model does not need (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicParams {
+    /// Effective bulk modulus β of eq. (2.11) (Pa).
+    pub bulk_modulus: f64,
+    /// Oil volume of each pump's line up to its first valve (m³).
+    pub pump_line_volume: f64,
+    /// Oil volume of a passage between two valves in series (m³).
+    pub valve_passage_volume: f64,
+    /// Hose volume on each port of the swing motor, the boom cylinders and the stick cylinder (m³).
+    pub hose_volume: [f64; 3],
+    /// Time constant of the pumps' power regulator on the pump curve (s).
+    pub pump_regulator_time_constant: f64,
+    /// Pressure rise past a relief valve's setting at its full flow (Pa).
+    pub relief_override: f64,
+    /// Flow of a relief valve at its full override (m³/s).
+    pub relief_full_flow: f64,
+    /// Area of each port's make-up check valve from tank (m²).
+    pub makeup_area: f64,
+    /// Pressure drop below which an orifice's flow is laminar, and a check valve's opening width (Pa).
+    pub laminar_below: f64,
+    /// Viscous damping d of eq. (2.15): swing at the cab (N m s/rad), boom and stick cylinders (N s/m).
+    pub damping: [f64; 3],
+}
+
+/// Gains of the PI correction of each spool on its joint's angle error (swing, boom, stick).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeedbackGains {
+    /// Proportional gain (V/rad).
+    pub kp: [f64; 3],
+    /// Integral gain (V/(rad s)).
+    pub ki: [f64; 3],
+}

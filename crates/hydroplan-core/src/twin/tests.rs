@@ -1,0 +1,156 @@
+//! The dynamic twin against what its equations predict: a slowed motion tracks the plan, a
+//! spool step follows the valve's lag and eq. (2.11), the pumps' work is accounted for, relief
+//! bounds every pressure.
+
+use approx::assert_relative_eq;
+
+use super::model::{Drive, Model, ix, scales};
+use super::{Feedback, fly};
+use crate::machine::Machine;
+use crate::planner::Plan;
+use crate::spline::Trajectory;
+use crate::{Joints, PlanRequest, Preset, validate};
+
+/// Example 1's first three knots, timed by hand (s per segment), as a plan shown as it is.
+fn short_plan(m: &Machine, interval_s: f64, payload_kg: f64) -> Plan {
+    let p = Preset::open("example1_pick_and_place", None).unwrap();
+    let joints: Vec<Joints> = validate(m, &PlanRequest::new(p.knots, payload_kg)).unwrap().joints[..3].to_vec();
+    let tr = Trajectory::new(&joints, &vec![interval_s; joints.len() - 1]);
+    Plan::replay(m, tr, payload_kg, 40)
+}
+
+#[test]
+fn a_motion_slowed_down_tracks_the_plan_ever_closer() {
+    let m = Machine::bundled().unwrap();
+    let mut last = f64::INFINITY;
+    let mut first = f64::NAN;
+    for interval in [1.5, 3.0, 6.0] {
+        let plan = short_plan(&m, interval, 0.0);
+        assert!(
+            plan.samples().iter().all(|s| s.hydraulics.k >= 1.0 - 1e-9),
+            "the slow plan is feasible"
+        );
+        let f = fly(&m, &plan, Feedback::None).unwrap();
+        eprintln!("interval {interval} s: max deviation {:.2} mm", f.max_deviation_m * 1e3);
+        assert!(f.max_deviation_m < last, "{} after {last}", f.max_deviation_m);
+        if first.is_nan() {
+            first = f.max_deviation_m;
+        }
+        last = f.max_deviation_m;
+    }
+    // Four times slower, the grapple strays less than a third as far: the dynamic terms the
+    // steady-state model leaves out fall with the speed.
+    assert!(last < 0.3 * first, "{last} against {first}");
+}
+
+#[test]
+fn a_spool_step_follows_the_valve_lag_and_builds_pressure_by_eq_2_11() {
+    let m = Machine::bundled().unwrap();
+    let plan = short_plan(&m, 3.0, 0.0);
+    let chain = m.chain_with_payload(0.0);
+    let h = &m.hydraulics;
+    let u = 6.0; // V on the boom: a 0.6 spool
+    let model = Model {
+        hyd: h,
+        chain: &chain,
+        drive: Drive {
+            times: vec![0.0, 1.0],
+            volts: vec![[0.0, u, 0.0, 0.0, 0.0]; 2],
+        },
+        reference: None,
+        compliance: super::flight::compliances(&m),
+        crossover: false,
+    };
+    let first = crate::planner::evaluate_state(&m, &chain, 0.0, plan.at(0.0));
+    let y0 = super::flight::initial_state(&m, &model, &first);
+    let times: Vec<f64> = (0..=40).map(|i| f64::from(i) * 0.005).collect();
+    let (ys, _) = super::flight::integrate(&model, &y0, &times).unwrap();
+    let (gain, tau) = (h.valve_input.gain_per_volt, h.valve_input.time_constant_s);
+    for (t, y) in times.iter().zip(&ys) {
+        // τ ẋ + x = K u from rest: x = K u (1 − e^(−t/τ)).
+        assert_relative_eq!(y[ix::SPOOL + 1], gain * u * (1.0 - (-t / tau).exp()), epsilon = 1e-6);
+    }
+    // The boom's cap pressure between two outputs rises as eq. (2.11) says at the midpoint,
+    // (Q_in − Ẋ A_cap) / C with Q_in through the inlet orifice.
+    let sc = scales();
+    let cap = ix::PRESSURE + 7;
+    for i in [10, 20, 30] {
+        let dt = times[i + 1] - times[i - 1];
+        let rate = (ys[i + 1][cap] - ys[i - 1][cap]) * sc[cap] / dt;
+        let y = &ys[i];
+        let p_cap = y[cap] * sc[cap];
+        let p1 = y[ix::PRESSURE] * sc[ix::PRESSURE];
+        let x = y[ix::SPOOL + 1].abs();
+        let q_in =
+            super::orifice::checked_orifice(h.k * h.valves[1].inlet.eval(x), p1 - p_cap, h.dynamics.laminar_below);
+        let x_dot = h.boom.jacobian(y[ix::THETA + 1]) * y[ix::OMEGA + 1];
+        let predicted = (q_in - h.boom.area_cap * x_dot) / model.compliance[7];
+        assert_relative_eq!(rate, predicted, max_relative = 0.05, epsilon = 1e4);
+    }
+    // And it did build: the spool opened the inlet, the cap side rose above its holding pressure.
+    assert!(ys[40][cap] > y0[cap] + 0.1, "{} MPa after {} MPa", ys[40][cap], y0[cap]);
+}
+
+#[test]
+fn the_pumps_work_is_the_losses_plus_the_energy_stored() {
+    let m = Machine::bundled().unwrap();
+    for (payload, feedback) in [(0.0, Feedback::None), (2000.0, Feedback::Pi)] {
+        let plan = short_plan(&m, 2.0, payload);
+        let f = fly(&m, &plan, feedback).unwrap();
+        let e = f.energy;
+        eprintln!("{payload} kg {feedback:?}: {e:?}");
+        assert!(e.pump_work_j > 1e4, "{e:?}");
+        assert!(
+            e.residual_j().abs() <= 1e-4 * e.pump_work_j,
+            "residual {} J of {} J",
+            e.residual_j(),
+            e.pump_work_j
+        );
+        // Every loss is a loss.
+        for loss in [
+            e.metering_j,
+            e.open_centres_j,
+            e.relief_j,
+            e.make_up_j,
+            e.return_line_j,
+            e.damping_j,
+        ] {
+            assert!(loss >= -1e-9 * e.pump_work_j, "{e:?}");
+        }
+    }
+}
+
+#[test]
+fn no_pressure_passes_its_relief_by_more_than_the_override() {
+    let m = Machine::bundled().unwrap();
+    // Fast enough that the pumps and the swing's relief are reached.
+    let plan = short_plan(&m, 0.9, 2000.0);
+    let f = fly(&m, &plan, Feedback::None).unwrap();
+    eprintln!(
+        "max over relief {:.3} MPa, max pressure {:.2} MPa",
+        f.max_over_relief_pa / 1e6,
+        f.max_pressure_pa / 1e6
+    );
+    assert!(
+        f.max_over_relief_pa <= m.hydraulics.dynamics.relief_override,
+        "{}",
+        f.max_over_relief_pa
+    );
+}
+
+#[test]
+fn feedback_brings_the_grapple_closer_to_the_plan() {
+    let m = Machine::bundled().unwrap();
+    let plan = short_plan(&m, 1.5, 1000.0);
+    let open = fly(&m, &plan, Feedback::None).unwrap();
+    let closed = fly(&m, &plan, Feedback::Pi).unwrap();
+    eprintln!(
+        "open loop {:.1} mm (end {:.1}), PI {:.1} mm (end {:.1})",
+        open.max_deviation_m * 1e3,
+        open.end_deviation_m * 1e3,
+        closed.max_deviation_m * 1e3,
+        closed.end_deviation_m * 1e3
+    );
+    assert!(closed.end_deviation_m < open.end_deviation_m);
+    assert!(closed.rms_deviation_m < open.rms_deviation_m);
+}
