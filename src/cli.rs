@@ -8,6 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
+use hydroplan_core::energy::plan_energy;
 use hydroplan_core::planner::{
     PayloadStart, PayloadStudyRow, RunSummary, crossover_study, study_knots, study_path_error, study_payload,
 };
@@ -185,9 +186,9 @@ enum OnOff {
 }
 
 #[derive(Debug, Args)]
-struct PlanArgs {
+pub(crate) struct PlanArgs {
     /// Preset: a file, or a bundled name (`hydroplan presets` lists them).
-    preset: String,
+    pub(crate) preset: String,
     /// How far the planner may move each inner knot (m) to shorten the motion and keep it clear
     /// of the work cell; overrides the preset's `knot_tolerance_m`.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
@@ -200,10 +201,10 @@ struct PlanArgs {
     knots: Option<usize>,
     /// Write the plan as JSON here.
     #[arg(long, value_name = "FILE")]
-    json: Option<PathBuf>,
+    pub(crate) json: Option<PathBuf>,
     /// Write the plan's samples as CSV here.
     #[arg(long, value_name = "FILE")]
-    csv: Option<PathBuf>,
+    pub(crate) csv: Option<PathBuf>,
     /// Timing of the reported motion: optimal (time-optimal along the spline) or constant (λ).
     #[arg(long, value_enum, default_value_t = TimingArg::Optimal)]
     timing: TimingArg,
@@ -312,6 +313,10 @@ enum Study {
     PathError(PathErrorArgs),
     /// Sec. 3.2.1: the one-, two- and three-link demonstrations (eq. 3.24) at 0, 500, 1000 kg.
     Actuator(ActuatorArgs),
+    /// Ours: pump energy and fuel of the plan's motion stretched to σ times its minimum time,
+    /// uniformly and with the least-pump-energy timing of the same path (every `plan` flag;
+    /// --json and --csv write the study).
+    Energy(crate::energy::EnergyStudyArgs),
 }
 
 #[derive(Debug, Args)]
@@ -458,6 +463,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Study(Study::PathError(a))) => study_path_error_cmd(&files, &a),
         Some(Command::Study(Study::Actuator(a))) => study_actuator(&files, &a),
         Some(Command::Study(Study::Crossover(a))) => study_crossover(&files, &a),
+        Some(Command::Study(Study::Energy(a))) => crate::energy::study_energy_cmd(&files, &a),
         #[cfg(feature = "gui")]
         Some(Command::Replay(a)) => crate::app::replay::run_replay(a.script, a.preset, files.machine, files.presets),
         #[cfg(not(feature = "gui"))]
@@ -473,7 +479,7 @@ fn run(cli: Cli) -> Result<()> {
 
 /// Where the machine and the presets come from: the bundled ones unless overridden.
 #[derive(Debug, Clone, Default)]
-struct Files {
+pub(crate) struct Files {
     machine: Option<PathBuf>,
     presets: Option<PathBuf>,
 }
@@ -613,7 +619,8 @@ fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(" ")
 }
 
-fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+/// The machine, the preset and the request the `plan` flags describe.
+pub(crate) fn plan_request(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, PlanRequest)> {
     let (machine, preset) = load(files, &a.preset)?;
     let payload = a.payload.unwrap_or(preset.payload_kg);
     let knots = knots_for(&machine, &preset, a.knots)?;
@@ -639,10 +646,21 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
         intervals,
         knot_tolerance_m,
     };
-    let p = match &a.intervals {
-        Some(_) => plan(&machine, &req, &Progress::none())?,
-        None => plan_with_progress(&machine, &req, "planning")?,
-    };
+    Ok((machine, preset, req))
+}
+
+/// Plans what the `plan` flags describe, with a progress line unless the intervals are given.
+pub(crate) fn plan_from_args(machine: &Machine, req: &PlanRequest, a: &PlanArgs) -> Result<Plan> {
+    match &a.intervals {
+        Some(_) => Ok(plan(machine, req, &Progress::none())?),
+        None => plan_with_progress(machine, req, "planning"),
+    }
+}
+
+fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+    let (machine, preset, req) = plan_request(files, a)?;
+    let payload = req.payload_kg;
+    let p = plan_from_args(&machine, &req, a)?;
     let name = preset.name.clone().unwrap_or_else(|| a.preset.clone());
     println!("{name}");
     let crossover = p.options.crossover.unwrap_or(machine.hydraulics.crossover_on());
@@ -697,6 +715,13 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
             p.planning_ms * 1e3 / evals as f64
         );
     }
+    let energy = plan_energy(&machine, &p);
+    println!(
+        "  pump energy:             {:.1} kJ, fuel {:.1} g ({:.0} % through the open centres)",
+        energy.energy_kj,
+        energy.fuel_g,
+        100.0 * energy.share_open_centre()
+    );
     if let Some(path) = &a.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         export::write_csv(&p, std::io::BufWriter::new(f))
@@ -704,7 +729,9 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
         println!("  wrote {} ({} rows)", path.display(), p.samples().len());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&export::to_json(&p))?;
+        let mut v = export::to_json(&p);
+        export::insert_energy(&mut v, &energy);
+        let text = serde_json::to_string_pretty(&v)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {}", path.display());
     }

@@ -1,5 +1,5 @@
 //! Hydroplan, the app: the Bevy front end ([`app`], behind the default `gui` feature) and the
-//! headless command line ([`cli`]) on top of the planner library `hydroplan-core`.
+//! headless command line ([`cli`]; `energy.rs` holds `study energy`) on top of the planner library `hydroplan-core`.
 
 use std::path::Path;
 
@@ -9,6 +9,7 @@ use hydroplan_core::Machine;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod cli;
+mod energy;
 
 /// The machine: from `dir` when given, else the one built into the program.
 pub fn load_machine(dir: Option<&Path>) -> anyhow::Result<Machine> {

@@ -7,6 +7,7 @@ use std::io::Write;
 
 use serde_json::{Map, Value, json};
 
+use crate::energy::PlanEnergy;
 use crate::planner::{Plan, Sample};
 use crate::route::Route;
 
@@ -150,6 +151,20 @@ pub fn to_json(plan: &Plan) -> Value {
         "history": plan.history.iter().map(|h| json!({"run": h.run, "evaluation": h.evaluation, "best_time_s": h.best_time_s})).collect::<Vec<_>>(),
         "samples": Value::Object(samples),
     })
+}
+
+/// Adds a plan's steady-state energy (`energy.rs`) to its JSON: `energy_kj` (both pumps'
+/// hydraulic energy), `fuel_g`, and where the energy goes, `energy_actuators_kj`,
+/// `energy_open_centre_kj`, `energy_relief_kj`, `energy_valves_kj`.
+pub fn insert_energy(v: &mut Value, e: &PlanEnergy) {
+    if let Value::Object(map) = v {
+        map.insert("energy_kj".into(), json!(e.energy_kj));
+        map.insert("fuel_g".into(), json!(e.fuel_g));
+        map.insert("energy_actuators_kj".into(), json!(e.actuators_kj));
+        map.insert("energy_open_centre_kj".into(), json!(e.open_centre_kj));
+        map.insert("energy_relief_kj".into(), json!(e.relief_kj));
+        map.insert("energy_valves_kj".into(), json!(e.valves_kj));
+    }
 }
 
 /// A route as JSON: every key of [`to_json`] for the reported motion (after the polish), plus

@@ -6,7 +6,8 @@
 //! App. B), [`dynamics`] (eq. 2.1), [`actuator`] (eqs. 2.3–2.25), [`hydraulics`] (Sec. 3.2.1),
 //! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); [`stability`]
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
-//! the time-optimal parameterization along the path; plus
+//! the time-optimal parameterization along the path, and [`energy`]: the pumps' energy and the
+//! engine's fuel over a motion; plus
 //! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, and [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths).
 //!
 //! ```
@@ -29,6 +30,7 @@ pub mod check;
 pub mod collision;
 pub mod demos;
 pub mod dynamics;
+pub mod energy;
 pub mod error;
 pub mod export;
 pub mod hydraulics;

@@ -1,6 +1,6 @@
-//! The machine's TOML files: the hydraulics file (actuators, valves, pumps; Sec. 3.2.1's data)
-//! and the motion-continuity file (the joint jerk bound), read into their schemas with every
-//! error at its line and column or naming its field.
+//! The machine's TOML files: the hydraulics file (actuators, valves, pumps; Sec. 3.2.1's data),
+//! the motion-continuity file (the joint jerk bound) and the engine file (rating, fuel map), read
+//! into their schemas with every error at its line and column or naming its field.
 
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
@@ -9,6 +9,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::actuator::{Cylinder, SwingMotor};
+use crate::energy::Engine;
 use crate::error::{Error, Result, line_col};
 use crate::hydraulics::{Crossover, Hydraulics, PumpCurve, Table, Valve, ValveInput};
 use crate::kinematics::Joints;
@@ -107,6 +108,88 @@ struct MotionFile {
 #[serde(deny_unknown_fields)]
 struct ContinuityFile {
     joint_jerk_deg_s3: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EngineFile {
+    engine: EngineSection,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EngineSection {
+    rated_power_kw: f64,
+    pump_share: f64,
+    pump_efficiency: f64,
+    fuel_rate_vs_brake_power: Vec<[f64; 2]>,
+}
+
+/// How far the pump curve's most power (eq. 3.23) may lie from the engine's rating × the pumps'
+/// share × their efficiency: the curve's chords exceed its hyperbola by a fraction of this.
+const PUMP_POWER_TOLERANCE: f64 = 0.01;
+
+/// Reads the required `engine.toml` beside the hydraulics file: the engine of (E2)–(E3), checked
+/// against the pump curve it drives (`pump_power_w`, max Q (P1 + P2) of eq. 3.23); syntax errors at
+/// their line and column, a bad value naming its key.
+pub(super) fn parse_engine(path: &Path, text: &str, pump_power_w: f64) -> Result<Engine> {
+    let file: EngineFile = parse_toml(path, text)?;
+    let e = file.engine;
+    let err = |msg: String| machine_err(path, msg);
+    if !(e.rated_power_kw > 0.0 && e.rated_power_kw.is_finite()) {
+        return Err(err(format!(
+            "engine.rated_power_kw must be a positive number, got {}",
+            e.rated_power_kw
+        )));
+    }
+    for (key, v) in [("pump_share", e.pump_share), ("pump_efficiency", e.pump_efficiency)] {
+        if !(v > 0.0 && v <= 1.0) {
+            return Err(err(format!(
+                "engine.{key} must be a fraction above 0 and at most 1, got {v}"
+            )));
+        }
+    }
+    let map = &e.fuel_rate_vs_brake_power;
+    let key = "engine.fuel_rate_vs_brake_power";
+    if map.len() < 2 || map.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(err(format!(
+            "{key}: needs at least 2 [kW, g/h] points of finite numbers"
+        )));
+    }
+    if map[0][0] != 0.0 {
+        return Err(err(format!(
+            "{key}: the first point must be the no-load rate at 0 kW, got {} kW",
+            map[0][0]
+        )));
+    }
+    if map.windows(2).any(|w| !(w[1][0] > w[0][0])) {
+        return Err(err(format!("{key}: brake power must strictly increase")));
+    }
+    if map.iter().any(|p| !(p[1] > 0.0)) || map.windows(2).any(|w| w[1][1] < w[0][1]) {
+        return Err(err(format!(
+            "{key}: fuel rates must be positive and never fall with power"
+        )));
+    }
+    if map[map.len() - 1][0] < e.rated_power_kw {
+        return Err(err(format!(
+            "{key}: the map must reach the rating (engine.rated_power_kw = {} kW), it ends at {} kW",
+            e.rated_power_kw,
+            map[map.len() - 1][0]
+        )));
+    }
+    let si: Vec<[f64; 2]> = map.iter().map(|p| [p[0] * 1e3, p[1] / 3600.0]).collect();
+    let engine = Engine::new(e.rated_power_kw * 1e3, e.pump_share, e.pump_efficiency, &si)
+        .ok_or_else(|| err(format!("{key}: not a table of increasing power from 0")))?;
+    let w = engine.pump_hydraulic_rating_w();
+    if !((pump_power_w - w).abs() <= PUMP_POWER_TOLERANCE * w) {
+        return Err(err(format!(
+            "engine.rated_power_kw x engine.pump_share x engine.pump_efficiency = {:.1} kW, but the pump curve \
+             (pump.flow_vs_pressure_sum of the hydraulics file) delivers at most {:.1} kW; make them agree within 1 %",
+            w / 1e3,
+            pump_power_w / 1e3
+        )));
+    }
+    Ok(engine)
 }
 
 /// Reads the required `motion.toml` beside the hydraulics file: the joint jerk bound (rad/s³),

@@ -1,6 +1,7 @@
 //! The machine, loaded once from its files: the URDF (kinematics, inertias, visuals, collision
 //! geometry; `urdf.rs`), the hydraulics and motion files (actuators, valves, pumps, the jerk bound;
-//! `files.rs`) and the stability file (undercarriage, tipping lines). Nothing physical is written
+//! `files.rs`), the stability file (undercarriage, tipping lines) and the engine file (rating,
+//! fuel map; `files.rs`). Nothing physical is written
 //! in code.
 
 mod files;
@@ -13,13 +14,14 @@ use nalgebra::Vector3;
 
 use crate::collision::ArmGeometry;
 use crate::dynamics::Chain;
+use crate::energy::Engine;
 use crate::error::{Error, IoError, Result, decode_utf8, line_col};
 use crate::hydraulics::Hydraulics;
 use crate::kinematics::{Joints, Kinematics};
 use crate::stability::{Stability, StabilityError};
 
 pub(crate) use files::parse_toml;
-use files::{HydraulicsFile, hydraulics_from_file, parse_motion};
+use files::{HydraulicsFile, hydraulics_from_file, parse_engine, parse_motion};
 use urdf::{check_urdf_numbers, kinematics_from_chain, parse_urdf};
 
 /// Name of the URDF link whose origin is the end-effector point (payload attachment).
@@ -47,6 +49,8 @@ pub struct Machine {
     pub joint_jerk_limit: Joints,
     /// The arm's collision geometry from the URDF's `<collision>` elements, built once here.
     pub geometry: ArmGeometry,
+    /// The engine driving the pumps: rating and fuel map (`engine.toml`, `energy.rs`).
+    pub engine: Engine,
 }
 
 /// A machine file that parses but is wrong: the file and what to change.
@@ -65,6 +69,9 @@ pub const HYDRAULICS_FILE: &str = "hydraulics.toml";
 pub const STABILITY_FILE: &str = "stability.toml";
 /// File name of the motion-continuity data (joint jerk bound) inside a machine folder.
 pub const MOTION_FILE: &str = "motion.toml";
+/// File name of the engine data (rating, the pumps' share and efficiency, fuel map) inside a
+/// machine folder.
+pub const ENGINE_FILE: &str = "engine.toml";
 
 /// The files of the machine shipped with the project (`assets/cat215b/`), embedded at build time
 /// as (file name, text), so the program runs from any folder. A file added to that folder is one
@@ -80,6 +87,7 @@ pub const BUNDLED_FILES: &[(&str, &str)] = &[
         include_str!("../../../../assets/cat215b/stability.toml"),
     ),
     (MOTION_FILE, include_str!("../../../../assets/cat215b/motion.toml")),
+    (ENGINE_FILE, include_str!("../../../../assets/cat215b/engine.toml")),
 ];
 
 /// Label used in place of a folder for the embedded machine in messages and `urdf_path`.
@@ -173,7 +181,8 @@ impl Machine {
         Self::load(dir.as_ref())
     }
 
-    /// Loads a machine from a URDF and a hydraulics file given by path.
+    /// Loads a machine from a URDF and a hydraulics file given by path (the stability, motion and
+    /// engine files beside the hydraulics file).
     pub fn load_files(urdf_path: &Path, hydraulics_path: &Path) -> Result<Self> {
         let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, e));
         let dir = urdf_path.parent().unwrap_or(Path::new("")).to_path_buf();
@@ -189,6 +198,8 @@ impl Machine {
         );
         src.files
             .insert(MOTION_FILE.into(), read(&hydraulics_path.with_file_name(MOTION_FILE))?);
+        src.files
+            .insert(ENGINE_FILE.into(), read(&hydraulics_path.with_file_name(ENGINE_FILE))?);
         Self::parse(&src)
     }
 
@@ -228,6 +239,7 @@ impl Machine {
             e => machine_err(&stability_path, e.to_string()),
         })?;
         let joint_jerk_limit = parse_motion(&src.path(MOTION_FILE), src.text(MOTION_FILE)?)?;
+        let engine = parse_engine(&src.path(ENGINE_FILE), src.text(ENGINE_FILE)?, hydraulics.pump.power())?;
         // The collision geometry, built once: every plan and check of this machine uses it.
         let geometry = ArmGeometry::new(&chain, &urdf).map_err(|e| machine_err(&urdf_path, e.to_string()))?;
         Ok(Self {
@@ -239,6 +251,7 @@ impl Machine {
             urdf_path,
             joint_jerk_limit,
             geometry,
+            engine,
         })
     }
 

@@ -8,9 +8,11 @@
 //! [`PlanRequest`] → [`validate`] → [`plan()`] → [`Plan`], a value that answers queries. The parts:
 //! [`request`] (what to plan), [`converter`] (λ, Sec. 3.3), [`search`] (the simplex over h_i),
 //! [`timing`] (the reported timing), [`tolerance`] (moving knots), [`studies`] (the thesis's
-//! tables and studies) and [`plan`](mod@plan) (the result).
+//! tables and studies), [`energy_study`] (ours: the time–fuel study) and [`plan`](mod@plan) (the
+//! result).
 
 pub mod converter;
+pub mod energy_study;
 pub mod plan;
 pub mod request;
 pub mod search;
@@ -33,6 +35,7 @@ use search::{Searched, search_intervals};
 use timing::{feasible_samples, optimal_law};
 
 pub use crate::path::Knots;
+pub use energy_study::{EnergyStudy, EnergyStudyRow, STUDY_STRETCHES, study_energy};
 pub(crate) use plan::measure_clearance;
 pub use plan::{HistoryPoint, Plan, RunSummary, Sample, evaluate, evaluate_state, sample_at, valve_voltages};
 pub use request::{

@@ -87,11 +87,13 @@ use crate::spline::Trajectory;
 
 pub mod jerk;
 pub mod law;
+pub mod least_energy;
 pub mod oracle;
 pub mod reachability;
 
 pub use jerk::{JERK_RESERVE, LIMIT_RESERVE};
 pub use law::{TimeLaw, box_lambdas, jerk_at, jerk_ratio, state_at};
+pub use least_energy::{EnergyGraph, LeastEnergyLaw};
 pub use oracle::{BoxLimits, Limits, PathPoint, SpoolHint};
 pub use reachability::{jerk_grid, refined_grid, uniform_grid, with_knots};
 

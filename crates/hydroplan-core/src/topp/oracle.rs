@@ -185,7 +185,7 @@ impl Limits<'_> {
     /// Hydraulic mode: the circuit's demand at (x, u) at `p` — torques T = t_u u + t_x x + G,
     /// flows θ' √x — and the tip-over term (its minimum less the margin of the base wrench
     /// w_u u + w_x x + w_g; −∞ without the constraint). Box mode: nothing to demand.
-    fn hydraulic_demand(&self, p: &PathPoint, x: f64, u: f64) -> (CircuitDemand, f64) {
+    pub(super) fn hydraulic_demand(&self, p: &PathPoint, x: f64, u: f64) -> (CircuitDemand, f64) {
         let Limits::Hydraulic { hyd, chain, tip } = self else {
             return (CircuitDemand::default(), f64::NEG_INFINITY);
         };
