@@ -828,7 +828,9 @@ fn route_cmd(files: &Files, a: &RouteArgs) -> Result<()> {
         println!("  wrote {} ({} rows)", path.display(), r.plan.samples().len());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&export::route_to_json(&r))?;
+        let mut v = export::route_to_json(&r);
+        export::insert_energy(&mut v, &plan_energy(&machine, &r.plan));
+        let text = serde_json::to_string_pretty(&v)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {}", path.display());
     }

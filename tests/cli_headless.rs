@@ -575,3 +575,83 @@ fn route_to_an_unreachable_goal_or_into_a_box_is_one_line_and_exit_code_1() {
         "no route: the goal pose itself is blocked",
     );
 }
+
+#[test]
+fn plan_json_has_the_pump_energy_and_study_energy_rows_have_their_keys() {
+    let json = tmp("ex1_energy.json");
+    let out = bin()
+        .args(["plan"])
+        .arg(preset("example1_pick_and_place.toml"))
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let (energy, fuel) = (v["energy_kj"].as_f64().unwrap(), v["fuel_g"].as_f64().unwrap());
+    // energy_kj is the trapezoid of (P1 + P2) Q over the exported samples (MPa, L/min).
+    let col = |name: &str| -> Vec<f64> {
+        v["samples"][name]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (t, p1, p2, q) = (col("t_s"), col("p1_mpa"), col("p2_mpa"), col("q_pump_lpm"));
+    let power_kw: Vec<f64> = (0..t.len()).map(|i| (p1[i] + p2[i]) * q[i] / 60.0).collect();
+    let hand: f64 = (1..t.len())
+        .map(|i| 0.5 * (t[i] - t[i - 1]) * (power_kw[i] + power_kw[i - 1]))
+        .sum();
+    assert!((energy - hand).abs() <= 1e-6 * hand, "{energy} kJ against {hand} kJ");
+    assert!(fuel > 0.0 && fuel.is_finite(), "{fuel}");
+
+    let study = tmp("ex1_energy_study.json");
+    let out = bin()
+        .args(["study", "energy"])
+        .arg(preset("example1_pick_and_place.toml"))
+        .args(["--stretch", "1,1.25"])
+        .arg("--json")
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for word in [
+        "stretch",
+        "T s",
+        "E kJ",
+        "fuel g",
+        "uniform stretch",
+        "least-energy timing",
+    ] {
+        assert!(text.contains(word), "table lacks '{word}':\n{text}");
+    }
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&study).unwrap()).unwrap();
+    let rows = s["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let t_min = v["motion_time_s"].as_f64().unwrap();
+    for (r, stretch) in rows.iter().zip([1.0, 1.25]) {
+        for key in ["stretch", "motion_time_s", "energy_kj", "fuel_g"] {
+            assert!(r[key].as_f64().is_some_and(f64::is_finite), "row lacks {key}: {r}");
+        }
+        assert_eq!(r["stretch"].as_f64(), Some(stretch));
+        let t = r["motion_time_s"].as_f64().unwrap();
+        assert!(
+            (t - stretch * t_min).abs() <= 0.01 * t_min,
+            "{t} s at stretch {stretch}"
+        );
+    }
+    // The uniform stretch by 1 is the plan itself.
+    let base = rows[0]["baseline_energy_kj"].as_f64().unwrap();
+    assert!((base - energy).abs() <= 1e-6 * energy, "{base} against {energy}");
+
+    let out = bin()
+        .args(["study", "energy"])
+        .arg(preset("example1_pick_and_place.toml"))
+        .args(["--stretch", "0.5"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--stretch 0.5"));
+}

@@ -384,6 +384,83 @@ mod tests {
     }
 
     #[test]
+    fn bad_engine_file_is_refused_naming_the_key() {
+        use super::super::ENGINE_FILE;
+        let good = MachineSources::bundled().text(ENGINE_FILE).unwrap().to_string();
+        let map = "fuel_rate_vs_brake_power = [[0.0, 3175.0], [78.0, 17550.0]]";
+        assert!(good.contains(map));
+        let with = |from: &str, to: &str| {
+            assert!(good.contains(from), "{from}");
+            let bad = good.replace(from, to);
+            Machine::parse(&MachineSources::bundled().with(ENGINE_FILE, bad))
+                .map(|_| ())
+                .unwrap_err()
+                .to_string()
+        };
+        let cases = [
+            (
+                "rated_power_kw = 78.0",
+                "rated_power_kw = -78.0",
+                "engine.rated_power_kw",
+            ),
+            ("rated_power_kw = 78.0", "rated_power_kw = nan", "engine.rated_power_kw"),
+            ("pump_share = 0.92", "pump_share = 1.5", "engine.pump_share"),
+            (
+                "pump_efficiency = 0.88",
+                "pump_efficiency = 0.0",
+                "engine.pump_efficiency",
+            ),
+            // The product no longer gives the pump curve's power.
+            (
+                "pump_efficiency = 0.88",
+                "pump_efficiency = 0.8",
+                "pump.flow_vs_pressure_sum",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[0.0, -3175.0], [78.0, 17550.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[0.0, nan], [78.0, 17550.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[0.0, 3175.0], [78.0, 2000.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[0.0, 3175.0], [50.0, 9000.0], [40.0, 17550.0], [78.0, 18000.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[5.0, 3175.0], [78.0, 17550.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[0.0, 3175.0], [60.0, 17550.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            (
+                map,
+                "fuel_rate_vs_brake_power = [[0.0, 3175.0]]",
+                "fuel_rate_vs_brake_power",
+            ),
+            ("pump_share = 0.92", "pump_share = 0.92\nidle_rpm = 800", "idle_rpm"),
+        ];
+        for (from, to, key) in cases {
+            let err = with(from, to);
+            assert!(err.contains(key), "{to}: {err}");
+            assert!(err.contains(ENGINE_FILE), "{to}: {err}");
+        }
+    }
+
+    #[test]
     fn toml_syntax_errors_carry_line_and_column() {
         let good = MachineSources::bundled().text(HYDRAULICS_FILE).unwrap().to_string();
         let bad = good.replace("gravity_m_s2 = 9.80665", "gravity_m_s2 = 9.80665 x");

@@ -18,10 +18,17 @@ use super::{Plan, Sample, evaluate_state};
 /// The stretches σ of the study when none are given.
 pub const STUDY_STRETCHES: [f64; 4] = [1.0, 1.1, 1.25, 1.5];
 /// Speed ratios of the least-energy graph's levels besides every 1/σ: r = k / RATIO_STEPS for
-/// k = 1 … RATIO_LEVELS, from a twentieth of the reference speed to 1.2 times it.
+/// k = 1 … RATIO_LEVELS, from a twentieth of the reference speed to 1.2 times it, and
+/// 1 − k / FINE_STEPS for k = 1 … FINE_LEVELS just below the reference: where the reference law
+/// itself leaves the graph's limits (its jerk-bounded s̈ is not constant on an interval), the
+/// quickest path of the graph steps down to the nearest level below it there.
 pub const RATIO_STEPS: usize = 20;
 /// See [`RATIO_STEPS`].
 pub const RATIO_LEVELS: usize = 24;
+/// See [`RATIO_STEPS`].
+pub const FINE_STEPS: usize = 400;
+/// See [`RATIO_STEPS`].
+pub const FINE_LEVELS: usize = 19;
 /// Time buckets of the least-energy search over the longest duration asked for
 /// ([`EnergyGraph::for_durations`]): each duration is hit to within 1/1000 of the longest.
 pub const TIME_BUCKETS: usize = 1000;
@@ -94,6 +101,7 @@ pub fn energy_graph(machine: &Machine, plan: &Plan, stretches: &[f64], cancel: &
         (g, x)
     };
     let mut ratios: Vec<f64> = (1..=RATIO_LEVELS).map(|k| k as f64 / RATIO_STEPS as f64).collect();
+    ratios.extend((1..=FINE_LEVELS).map(|k| 1.0 - k as f64 / FINE_STEPS as f64));
     ratios.extend(stretches.iter().map(|s| 1.0 / s));
     EnergyGraph::new(&plan.trajectory, &limits, &grid, &x, &ratios, cancel)
 }

@@ -251,8 +251,9 @@ impl EnergyGraph {
 
     /// The least-energy law of each duration of `durations` (s), on time buckets of width
     /// max(durations) (1 + 1/`buckets`) / `buckets` (see the module header): the cheapest path that
-    /// ends in the duration's bucket, or in the nearest within [`BUCKET_REACH`] buckets of it. An
-    /// error where a duration is quicker than the graph's quickest path or no path ends near it.
+    /// ends in the duration's bucket, or in the nearest within [`BUCKET_REACH`] buckets of it; the
+    /// graph's quickest path for a duration at or below its time. An error where no path ends
+    /// near a duration (beyond the slowest level).
     pub fn for_durations(&self, durations: &[f64], buckets: usize, cancel: &AtomicBool) -> Result<Vec<LeastEnergyLaw>> {
         let horizon = durations.iter().copied().fold(0.0, f64::max);
         let k_count = buckets.max(1);
@@ -311,12 +312,13 @@ impl EnergyGraph {
         durations
             .iter()
             .map(|&d| {
-                if d < fastest.duration() * (1.0 - 1e-9) {
-                    return Err(Error::BadOption {
-                        name: "duration",
-                        value: d,
-                        reason: "quicker than the least-energy graph's quickest timing",
-                    });
+                if d <= fastest.duration() {
+                    tracing::info!(
+                        duration_s = d,
+                        quickest_s = fastest.duration(),
+                        "least-energy timing: the duration is quicker than the graph's quickest timing, which is taken"
+                    );
+                    return Ok(fastest.clone());
                 }
                 let own = (d / width) as usize;
                 let end = (0..=BUCKET_REACH)
@@ -329,7 +331,7 @@ impl EnergyGraph {
                             .filter(|&c| energy[c].is_finite())
                             .min_by(|&a, &b| energy[a].total_cmp(&energy[b]))
                     })
-                    .ok_or_else(|| Error::BadOption {
+                    .ok_or(Error::BadOption {
                         name: "duration",
                         value: d,
                         reason: "no timing of the least-energy graph ends near it (beyond its slowest speed ratio?)",
