@@ -78,6 +78,10 @@
 //! integration). Ours is a greedy forward pass on the grid in s with a braking look-ahead, the way
 //! jerk-limited feed-rate planners look ahead, on the second-order pass's controllable sets; the
 //! steps are in [`jerk`]'s header. The law's form is [`TimeLaw`]'s ([`law`]) either way.
+//!
+//! **Least energy** ([`least_energy`]). For a given duration instead of the least one: on the same
+//! grid and oracle, the second-order law of least pump energy ∫ (P1 + P2) Q dt, by dynamic
+//! programming over (grid point, speed level, time spent).
 
 use std::sync::atomic::AtomicBool;
 
