@@ -15,12 +15,12 @@
 //! **Why time is a state.** The duration couples every interval, so the least energy at a fixed
 //! T is not a shortest path on the graph. A Lagrange multiplier on time (minimize E + μ T, a
 //! shortest path for each μ, μ bisected until T(μ) = T) reaches only the points of the lower
-//! convex hull of the graph's (T, E) front, and on this circuit the front is not convex (the open
-//! centres pass the flow the actuators do not take at about the load pressure, so energy grows
-//! with time, unevenly; docs/method.md). So the time spent so far is the third coordinate of the state,
-//! in buckets of width Δ: a cell (s_i, level, bucket) keeps the least energy of the paths that
-//! reach it with their exact time, and one pass over the edges gives the least energy of every
-//! duration up to the horizon at once. A path kept in a bucket in place of another of the same
+//! convex hull of the graph's (T, E) front, and on this circuit the front is not convex (the
+//! open centres pass the flow the actuators do not take at about the load pressure, so energy
+//! grows with time, unevenly; docs/method.md). So the time spent so far is the third coordinate
+//! of the state, in buckets of width Δ: a cell (s_i, level, bucket) keeps the least energy of the
+//! paths that reach it with their exact time, and one pass over the edges gives the least energy
+//! of every duration up to the horizon at once. A path kept in a bucket in place of another of the same
 //! bucket ends within Δ of where the other would have; the law returned for T is the cheapest
 //! that ends in T's bucket ([`LeastEnergyLaw::duration`] says exactly when), so it hits T within
 //! Δ (to the drift of those replacements, a few Δ at the worst).
