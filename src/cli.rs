@@ -8,6 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
+use hydroplan_core::energy::plan_energy;
 use hydroplan_core::planner::{
     PayloadStart, PayloadStudyRow, RunSummary, crossover_study, study_knots, study_path_error, study_payload,
 };
@@ -317,6 +318,10 @@ enum Study {
     PathError(PathErrorArgs),
     /// Sec. 3.2.1: the one-, two- and three-link demonstrations (eq. 3.24) at 0, 500, 1000 kg.
     Actuator(ActuatorArgs),
+    /// Ours: pump energy and fuel of the plan's motion stretched to σ times its minimum time,
+    /// uniformly and with the least-pump-energy timing of the same path (every `plan` flag;
+    /// --json and --csv write the study).
+    Energy(crate::energy::EnergyStudyArgs),
 }
 
 #[derive(Debug, Args)]
@@ -464,6 +469,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Study(Study::PathError(a))) => study_path_error_cmd(&files, &a),
         Some(Command::Study(Study::Actuator(a))) => study_actuator(&files, &a),
         Some(Command::Study(Study::Crossover(a))) => study_crossover(&files, &a),
+        Some(Command::Study(Study::Energy(a))) => crate::energy::study_energy_cmd(&files, &a),
         #[cfg(feature = "gui")]
         Some(Command::Replay(a)) => crate::app::replay::run_replay(a.script, a.preset, files.machine, files.presets),
         #[cfg(not(feature = "gui"))]
@@ -619,8 +625,8 @@ fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(" ")
 }
 
-/// Plans a preset as `plan` does with its flags: the machine, the preset, the plan.
-pub(crate) fn planned(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, Plan)> {
+/// The machine, the preset and the request the `plan` flags describe.
+pub(crate) fn plan_request(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, PlanRequest)> {
     let (machine, preset) = load(files, &a.preset)?;
     let payload = a.payload.unwrap_or(preset.payload_kg);
     let knots = knots_for(&machine, &preset, a.knots)?;
@@ -646,16 +652,28 @@ pub(crate) fn planned(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, P
         intervals,
         knot_tolerance_m,
     };
-    let p = match &a.intervals {
-        Some(_) => plan(&machine, &req, &Progress::none())?,
-        None => plan_with_progress(&machine, &req, "planning")?,
-    };
+    Ok((machine, preset, req))
+}
+
+/// Plans a preset as `plan` does with its flags: the machine, the preset, the plan.
+pub(crate) fn planned(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, Plan)> {
+    let (machine, preset, req) = plan_request(files, a)?;
+    let p = plan_from_args(&machine, &req, a)?;
     Ok((machine, preset, p))
 }
 
+/// Plans what the `plan` flags describe, with a progress line unless the intervals are given.
+pub(crate) fn plan_from_args(machine: &Machine, req: &PlanRequest, a: &PlanArgs) -> Result<Plan> {
+    match &a.intervals {
+        Some(_) => Ok(plan(machine, req, &Progress::none())?),
+        None => plan_with_progress(machine, req, "planning"),
+    }
+}
+
 fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
-    let (machine, preset, p) = planned(files, a)?;
-    let payload = p.payload_kg;
+    let (machine, preset, req) = plan_request(files, a)?;
+    let payload = req.payload_kg;
+    let p = plan_from_args(&machine, &req, a)?;
     let name = preset.name.clone().unwrap_or_else(|| a.preset.clone());
     println!("{name}");
     let crossover = p.options.crossover.unwrap_or(machine.hydraulics.crossover_on());
@@ -710,6 +728,13 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
             p.planning_ms * 1e3 / evals as f64
         );
     }
+    let energy = plan_energy(&machine, &p);
+    println!(
+        "  pump energy:             {:.1} kJ, fuel {:.1} g ({:.0} % through the open centres)",
+        energy.energy_kj,
+        energy.fuel_g,
+        100.0 * energy.share_open_centre()
+    );
     if let Some(path) = &a.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         export::write_csv(&p, std::io::BufWriter::new(f))
@@ -717,7 +742,9 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
         println!("  wrote {} ({} rows)", path.display(), p.samples().len());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&export::to_json(&p))?;
+        let mut v = export::to_json(&p);
+        export::insert_energy(&mut v, &energy);
+        let text = serde_json::to_string_pretty(&v)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {}", path.display());
     }
@@ -814,7 +841,9 @@ fn route_cmd(files: &Files, a: &RouteArgs) -> Result<()> {
         println!("  wrote {} ({} rows)", path.display(), r.plan.samples().len());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&export::route_to_json(&r))?;
+        let mut v = export::route_to_json(&r);
+        export::insert_energy(&mut v, &plan_energy(&machine, &r.plan));
+        let text = serde_json::to_string_pretty(&v)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {}", path.display());
     }

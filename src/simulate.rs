@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use hydroplan_core::Machine;
 use hydroplan_core::twin::{Feedback, Flight, fly};
 
 use crate::cli::{Files, PlanArgs, planned};
@@ -84,8 +85,15 @@ pub fn write_csv(flight: &Flight, mut w: impl Write) -> std::io::Result<()> {
     w.flush()
 }
 
+/// Fuel the engine burns over the flight (g), from the pumps' power at each sample and the
+/// engine's fuel map.
+pub fn fuel_g(machine: &Machine, flight: &Flight) -> f64 {
+    let power: Vec<(f64, f64)> = flight.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
+    machine.engine.fuel_g(&power)
+}
+
 /// The flight's summary as JSON: the contract keys first, then the energy account.
-pub fn to_json(flight: &Flight, wall_ms: f64) -> serde_json::Value {
+pub fn to_json(flight: &Flight, fuel_g: f64, wall_ms: f64) -> serde_json::Value {
     let e = &flight.energy;
     serde_json::json!({
         "motion_time_s": flight.motion_time_s,
@@ -94,6 +102,7 @@ pub fn to_json(flight: &Flight, wall_ms: f64) -> serde_json::Value {
         "end_deviation_mm": flight.end_deviation_m * 1e3,
         "max_pressure_mpa": flight.max_pressure_pa / 1e6,
         "energy_kj": e.pump_work_j / 1e3,
+        "fuel_g": fuel_g,
         "feedback": flight.feedback.name(),
         "max_over_relief_mpa": flight.max_over_relief_pa / 1e6,
         "energy_budget_j": e,
@@ -142,7 +151,8 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
             0.0
         }
     };
-    println!("  pump energy:        {:.1} kJ", e.pump_work_j / 1e3);
+    let fuel = fuel_g(&machine, &flight);
+    println!("  pump energy:        {:.1} kJ, fuel {fuel:.1} g", e.pump_work_j / 1e3);
     println!(
         "    lost in metering {:.1} kJ ({:.0} %), open centres {:.1} kJ ({:.0} %), relief {:.1} kJ ({:.0} %), return line {:.1} kJ ({:.0} %), damping {:.1} kJ ({:.0} %), make-up {:.2} kJ",
         e.metering_j / 1e3,
@@ -175,7 +185,7 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
         println!("  wrote {} ({} rows)", path.display(), flight.samples.len());
     }
     if let Some(path) = &a.plan.json {
-        let text = serde_json::to_string_pretty(&to_json(&flight, wall_ms))?;
+        let text = serde_json::to_string_pretty(&to_json(&flight, fuel, wall_ms))?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {}", path.display());
     }
