@@ -197,6 +197,13 @@ pub enum Error {
     /// The run was cancelled by the caller.
     #[error("planning cancelled")]
     Cancelled,
+    /// A recorded operator run, or the optimum it is set against, cannot be scored
+    /// (`score.rs`): too few samples, time running backwards, a number that is not finite.
+    #[error("cannot score the run: {reason}; record it again")]
+    BadRun {
+        /// What is wrong, naming the sample or knot.
+        reason: String,
+    },
 }
 
 /// A `std::io::Error` kept as the source of [`Error::Io`], shared so that the error stays

@@ -7,7 +7,7 @@
 //! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); [`stability`]
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
 //! the time-optimal parameterization along the path; plus
-//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, and [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths).
+//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths), and [`score`](mod@score): an operator's run scored against the optimum.
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -41,6 +41,7 @@ pub mod preset;
 pub mod reference;
 pub mod route;
 pub mod scaling;
+pub mod score;
 pub mod simplex;
 pub mod spline;
 pub mod stability;
@@ -59,6 +60,7 @@ pub use planner::{
 };
 pub use preset::Preset;
 pub use route::{Route, RouteEvent, RouteProgress, RouteRequest, route};
+pub use score::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
 pub use spline::{JointState, Trajectory};
 pub use topp::BoxLimits;
 
