@@ -29,7 +29,7 @@ use crate::load_machine;
     name = "hydroplan",
     version,
     about,
-    after_help = "Without a command, hydroplan opens the app window. The window, --screenshot and `replay` run the app and need the `gui` feature (on by default); `plan`, `study`, `check` and `presets` do not (`cargo install --path . --no-default-features` builds them without Bevy)."
+    after_help = "Without a command, hydroplan opens the app window. The window, --screenshot and `replay` run the app and need the `gui` feature (on by default); `plan`, `study`, `check`, `presets` and `records` do not (`cargo install --path . --no-default-features` builds them without Bevy)."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -91,6 +91,9 @@ enum Command {
     /// Apply a script of path edits and plan commands headless, through the app's own logic and
     /// autosave (one line per frame; see `hydroplan replay --help`). Needs the `gui` feature.
     Replay(ReplayArgs),
+    /// Trainees' scored runs stored in the records file: `list` them all, or `export` one trainee's.
+    #[command(subcommand)]
+    Records(crate::records::RecordsCommand),
 }
 
 /// `route` arguments.
@@ -458,6 +461,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Study(Study::PathError(a))) => study_path_error_cmd(&files, &a),
         Some(Command::Study(Study::Actuator(a))) => study_actuator(&files, &a),
         Some(Command::Study(Study::Crossover(a))) => study_crossover(&files, &a),
+        Some(Command::Records(c)) => crate::records::run_records(c),
         #[cfg(feature = "gui")]
         Some(Command::Replay(a)) => crate::app::replay::run_replay(a.script, a.preset, files.machine, files.presets),
         #[cfg(not(feature = "gui"))]

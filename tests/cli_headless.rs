@@ -575,3 +575,142 @@ fn route_to_an_unreachable_goal_or_into_a_box_is_one_line_and_exit_code_1() {
         "no route: the goal pose itself is blocked",
     );
 }
+
+/// A records file with two trainees' runs, stored through the library as the app stores them.
+fn seed_records(file: &Path) {
+    use hydroplan::records::{NewRun, Records};
+    use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreOptions, score};
+    let optimum = Optimum {
+        knots_xyz: vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]],
+        knot_times: vec![0.0, 2.0],
+        grapple_path: vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]],
+    };
+    let mut r = Records::open(file).unwrap();
+    for (name, times) in [("Ada Lovelace", [3.0, 2.5]), ("Bo", [4.0, 2.2])] {
+        let t = r.add_trainee(name).unwrap();
+        let s = r.start_session(t).unwrap();
+        for (i, time) in times.iter().enumerate() {
+            let at = |t: f64, xyz: [f64; 3]| RunSample {
+                t,
+                xyz,
+                ..RunSample::default()
+            };
+            let run = RecordedRun {
+                samples: vec![
+                    at(0.0, [4.0, 0.0, -1.0]),
+                    at(time / 2.0, [4.5, 0.5, -0.9]),
+                    at(*time, [5.0, 1.0, -1.0]),
+                ],
+                fence_breaches: i,
+            };
+            let score = score(&run, &optimum, &ScoreOptions::default()).unwrap();
+            r.add_run(
+                s,
+                &NewRun {
+                    preset: "example1_pick_and_place".into(),
+                    payload_kg: 500.0,
+                    knots_xyz: optimum.knots_xyz.clone(),
+                    started_at: Some(format!("2026-03-0{}T09:00:00Z", i + 1)),
+                    score,
+                },
+            )
+            .unwrap();
+        }
+    }
+}
+
+#[test]
+fn records_list_and_export_write_the_promised_json_keys_and_a_table_with_units() {
+    let (file, json) = (tmp("records.sqlite"), tmp("records.json"));
+    let _ = std::fs::remove_file(&file);
+    seed_records(&file);
+    let out = bin()
+        .args(["records", "list", "--records"])
+        .arg(&file)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    for run in runs {
+        for key in [
+            "trainee",
+            "started_at",
+            "preset",
+            "payload_kg",
+            "time_s",
+            "optimal_time_s",
+            "ratio",
+            "max_deviation_m",
+            "fence_breaches",
+        ] {
+            assert!(run.get(key).is_some(), "a run lacks '{key}': {run}");
+        }
+        let ratio = run["time_s"].as_f64().unwrap() / run["optimal_time_s"].as_f64().unwrap();
+        assert!((run["ratio"].as_f64().unwrap() - ratio).abs() < 1e-12);
+        // The middle sample is 0.1 m above the straight planned path.
+        assert!((run["max_deviation_m"].as_f64().unwrap() - 0.1).abs() < 1e-9);
+        let started = run["started_at"].as_str().unwrap();
+        assert!(
+            started.len() == 24 && started.as_bytes()[10] == b'T' && started.ends_with('Z'),
+            "not RFC 3339 UTC: {started}"
+        );
+        assert!(run["payload_kg"].is_f64() && run["fence_breaches"].is_u64());
+    }
+
+    let out = bin()
+        .args(["records", "export", "Ada Lovelace", "--records"])
+        .arg(&file)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    assert!(runs.iter().all(|r| r["trainee"] == "Ada Lovelace"));
+    assert_eq!(runs[1]["fence_breaches"], 1);
+    assert!((runs[0]["ratio"].as_f64().unwrap() - 1.5).abs() < 1e-12);
+
+    // Without --json: a table whose header gives the units.
+    let out = bin()
+        .args(["records", "list", "--records"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    let (head, units) = (lines.next().unwrap(), lines.next().unwrap());
+    for word in ["trainee", "payload", "time", "optimum", "ratio", "max dev", "fences"] {
+        assert!(head.contains(word), "header lacks {word}: {head}");
+    }
+    for unit in ["kg", "s", "m"] {
+        assert!(
+            units.split_whitespace().any(|u| u == unit),
+            "units lack {unit}: {units}"
+        );
+    }
+    assert_eq!(lines.count(), 4);
+}
+
+#[test]
+fn records_errors_name_the_trainee_or_the_file() {
+    let file = tmp("records_err.sqlite");
+    let _ = std::fs::remove_file(&file);
+    seed_records(&file);
+    let f = file.to_str().unwrap();
+    fails_with(&["records", "export", "Cy", "--records", f], "no trainee named 'Cy'");
+    let missing = tmp("no_records_here.sqlite");
+    let m = missing.to_str().unwrap();
+    fails_with(&["records", "list", "--records", m], "no records file at");
+    assert!(!missing.exists(), "list must not create the file");
+    let junk = tmp("junk.sqlite");
+    std::fs::write(&junk, "knots_xyz_m = [[4, 0, 0], [5, 0, 0]]\n".repeat(40)).unwrap();
+    let j = junk.to_str().unwrap();
+    fails_with(&["records", "list", "--records", j], "is not a records database");
+    fails_with(&["records", "list", "--records", j], j);
+}

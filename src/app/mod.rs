@@ -183,20 +183,9 @@ impl Plugin for LogicPlugin {
     }
 }
 
-/// Per-user folder for the autosaved path: `$HYDROPLAN_STATE_DIR`, else
-/// `$XDG_STATE_HOME/hydroplan`, else `$HOME/.local/state/hydroplan`.
-pub fn default_state_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("HYDROPLAN_STATE_DIR") {
-        return PathBuf::from(d);
-    }
-    if let Some(d) = std::env::var_os("XDG_STATE_HOME").filter(|d| !d.is_empty()) {
-        return PathBuf::from(d).join("hydroplan");
-    }
-    let home = std::env::var_os("HOME")
-        .map(PathBuf::from)
-        .unwrap_or_else(std::env::temp_dir);
-    home.join(".local/state/hydroplan")
-}
+/// The per-user state folder (the autosaved path, the trainee records), shared with the
+/// headless commands.
+pub use crate::default_state_dir;
 
 /// The path to open: the named preset (a file or a bundled name), else the autosaved one, else
 /// the bundled Example 1; with a phrase saying where it came from.
