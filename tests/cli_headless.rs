@@ -659,6 +659,8 @@ fn records_list_and_export_write_the_promised_json_keys_and_a_table_with_units()
             "not RFC 3339 UTC: {started}"
         );
         assert!(run["payload_kg"].is_f64() && run["fence_breaches"].is_u64());
+        assert_eq!(run["knots_xyz_m"].as_array().unwrap().len(), 2);
+        assert!(run["score"]["segments"].is_array());
     }
 
     let out = bin()

@@ -125,6 +125,12 @@ pub enum RecordsError {
         /// The text given.
         value: String,
     },
+    /// A number of a run to store is NaN or infinite (it would be stored as null).
+    #[error("the run's {what} is not a finite number; score the run again")]
+    NotFinite {
+        /// Which number.
+        what: &'static str,
+    },
     /// A stored run's knots or score card does not parse.
     #[error("{}: run {run} has an unreadable {what}: {msg}", path.display())]
     BadRow {
@@ -212,7 +218,8 @@ pub struct RunRecord {
     pub id: RunId,
     /// Its session's id.
     pub session: SessionId,
-    /// The path's knots (m).
+    /// The path's knots (m); the JSON key is `knots_xyz_m`.
+    #[serde(rename = "knots_xyz_m")]
     pub knots_xyz: Vec<[f64; 3]>,
     /// The whole score card.
     pub score: ScoreCard,
@@ -395,6 +402,23 @@ impl Records {
     /// process dies before the commit, none of it.
     pub fn add_run(&mut self, session: SessionId, run: &NewRun) -> Result<RunId> {
         let path = self.path.clone();
+        let s = &run.score;
+        let card = [
+            s.time_s,
+            s.optimal_time_s,
+            s.ratio,
+            s.mean_deviation_m,
+            s.max_deviation_m,
+        ];
+        if !card.iter().all(|v| v.is_finite()) {
+            return Err(RecordsError::NotFinite { what: "score card" });
+        }
+        if !run.payload_kg.is_finite() {
+            return Err(RecordsError::NotFinite { what: "payload" });
+        }
+        if !run.knots_xyz.iter().flatten().all(|v| v.is_finite()) {
+            return Err(RecordsError::NotFinite { what: "knots" });
+        }
         let score_json = serde_json::to_string(&run.score).map_err(|e| RecordsError::BadRow {
             path: path.clone(),
             run: 0,
@@ -431,7 +455,6 @@ impl Records {
                 });
             }
         };
-        let s = &run.score;
         tx.execute(
             "INSERT INTO runs (session_id, started_at, preset, payload_kg, knots_json, time_s, optimal_time_s,
                                score_json, max_deviation_m, fence_breaches)
@@ -781,6 +804,12 @@ mod tests {
         assert!(matches!(
             r.add_run(s1, &new_run(card(2.0, 2.0, 0.0, 0), Some("yesterday"))),
             Err(RecordsError::BadTime { .. })
+        ));
+        let mut nan = new_run(card(2.0, 2.0, 0.0, 0), None);
+        nan.payload_kg = f64::NAN;
+        assert!(matches!(
+            r.add_run(s1, &nan),
+            Err(RecordsError::NotFinite { what: "payload" })
         ));
         // A refused run leaves nothing behind.
         assert_eq!(r.list_runs().unwrap().len(), 5);

@@ -282,6 +282,13 @@ fn check(run: &RecordedRun, optimum: &Optimum) -> Result<()> {
             optimum.knot_times.len()
         )));
     }
+    let points = optimum.knots_xyz.iter().chain(&optimum.grapple_path).flatten();
+    if points.chain(&optimum.knot_times).any(|v| !v.is_finite()) {
+        return Err(bad("the optimum has a number that is not finite".to_string()));
+    }
+    if let Some(k) = (1..n).find(|&k| optimum.knot_times[k] < optimum.knot_times[k - 1]) {
+        return Err(bad(format!("the optimum passes knot {k} before knot {}", k - 1)));
+    }
     if optimum.grapple_path.is_empty() || !(optimum.duration() > 0.0) {
         return Err(bad("the optimum has no grapple path or no motion time".to_string()));
     }
@@ -551,10 +558,18 @@ mod tests {
             knot_times: vec![0.0],
             ..l_optimum()
         };
-        assert!(matches!(
-            score(&scripted_run(), &no_times, &ScoreOptions::default()),
-            Err(Error::BadRun { .. })
-        ));
+        let backwards = Optimum {
+            knot_times: vec![0.0, 3.0, 2.0],
+            ..l_optimum()
+        };
+        let mut nan_path = l_optimum();
+        nan_path.grapple_path[1][2] = f64::NAN;
+        for o in [no_times, backwards, nan_path] {
+            assert!(matches!(
+                score(&scripted_run(), &o, &ScoreOptions::default()),
+                Err(Error::BadRun { .. })
+            ));
+        }
     }
 
     #[test]
