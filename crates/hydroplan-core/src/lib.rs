@@ -8,7 +8,7 @@
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
 //! the time-optimal parameterization along the path, and [`energy`]: the pumps' energy and the
 //! engine's fuel over a motion; plus
-//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths), and [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's fluid dynamics, which the thesis leaves out).
+//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths), [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's fluid dynamics, which the thesis leaves out), and [`score`](mod@score): an operator's run scored against the optimum.
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -43,6 +43,7 @@ pub mod preset;
 pub mod reference;
 pub mod route;
 pub mod scaling;
+pub mod score;
 pub mod simplex;
 pub mod spline;
 pub mod stability;
@@ -62,6 +63,7 @@ pub use planner::{
 };
 pub use preset::Preset;
 pub use route::{Route, RouteEvent, RouteProgress, RouteRequest, route};
+pub use score::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
 pub use spline::{JointState, Trajectory};
 pub use topp::BoxLimits;
 
