@@ -29,7 +29,7 @@ use crate::load_machine;
     name = "hydroplan",
     version,
     about,
-    after_help = "Without a command, hydroplan opens the app window. The window, --screenshot and `replay` run the app and need the `gui` feature (on by default); `plan`, `study`, `check` and `presets` do not (`cargo install --path . --no-default-features` builds them without Bevy)."
+    after_help = "Without a command, hydroplan opens the app window. The window, --screenshot and `replay` run the app and need the `gui` feature (on by default); `plan`, `figure`, `study`, `check` and `presets` do not (`cargo install --path . --no-default-features` builds them without Bevy)."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -88,6 +88,8 @@ enum Command {
     /// Reproduce the thesis's studies.
     #[command(subcommand)]
     Study(Study),
+    /// Plan a preset as `plan` does and draw one of the app's plots to a PNG or SVG file.
+    Figure(FigureArgs),
     /// Apply a script of path edits and plan commands headless, through the app's own logic and
     /// autosave (one line per frame; see `hydroplan replay --help`). Needs the `gui` feature.
     Replay(ReplayArgs),
@@ -224,6 +226,24 @@ struct PlanArgs {
     jerk_limit: Option<String>,
     #[command(flatten)]
     common: Common,
+}
+
+/// `figure` arguments: `plan`'s, the plot, the file, the instant.
+#[derive(Debug, Args)]
+struct FigureArgs {
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// The plot: flows (desired flows and pump flow), scaling (k1, k2, k, λ), velocities (joint
+    /// velocities) or gauges (the state at --at as bars).
+    #[arg(long, value_name = "NAME")]
+    plot: crate::figure::PlotKind,
+    /// The file to write: .png (1280×720 pixels) or .svg.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+    /// Instant (s) the gauges show, or the time plots' cursor; default for gauges: the busiest
+    /// instant (the most flow demanded of one pump).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    at: Option<f64>,
 }
 
 /// `--timing` values.
@@ -450,6 +470,7 @@ fn run(cli: Cli) -> Result<()> {
             })
         }
         Some(Command::Plan(a)) => plan_cmd(&files, &a),
+        Some(Command::Figure(a)) => figure_cmd(&files, &a),
         Some(Command::Route(a)) => route_cmd(&files, &a),
         Some(Command::Presets) => list_presets(&files),
         Some(Command::Check(a)) => check_cmd(&files, &a),
@@ -613,7 +634,8 @@ fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(" ")
 }
 
-fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+/// The machine, the preset and its plan, as the `plan` flags ask.
+fn plan_for(files: &Files, a: &PlanArgs) -> Result<(Machine, Preset, Plan)> {
     let (machine, preset) = load(files, &a.preset)?;
     let payload = a.payload.unwrap_or(preset.payload_kg);
     let knots = knots_for(&machine, &preset, a.knots)?;
@@ -643,6 +665,12 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
         Some(_) => plan(&machine, &req, &Progress::none())?,
         None => plan_with_progress(&machine, &req, "planning")?,
     };
+    Ok((machine, preset, p))
+}
+
+fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+    let (machine, preset, p) = plan_for(files, a)?;
+    let payload = p.payload_kg;
     let name = preset.name.clone().unwrap_or_else(|| a.preset.clone());
     println!("{name}");
     let crossover = p.options.crossover.unwrap_or(machine.hydraulics.crossover_on());
@@ -697,18 +725,40 @@ fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
             p.planning_ms * 1e3 / evals as f64
         );
     }
+    write_exports(&p, a)
+}
+
+/// The plan's `--csv` and `--json` files, where asked.
+fn write_exports(p: &Plan, a: &PlanArgs) -> Result<()> {
     if let Some(path) = &a.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
-        export::write_csv(&p, std::io::BufWriter::new(f))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        export::write_csv(p, std::io::BufWriter::new(f)).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {} ({} rows)", path.display(), p.samples().len());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&export::to_json(&p))?;
+        let text = serde_json::to_string_pretty(&export::to_json(p))?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         println!("  wrote {}", path.display());
     }
     Ok(())
+}
+
+/// `figure`: the plan, then the plot; the file's extension is checked before planning.
+fn figure_cmd(files: &Files, a: &FigureArgs) -> Result<()> {
+    crate::figure::Format::of(&a.out)?;
+    let (machine, preset, p) = plan_for(files, &a.plan)?;
+    let name = preset.name.clone().unwrap_or_else(|| a.plan.preset.clone());
+    let drawn = crate::figure::draw(a.plot, &p, &machine, &name, a.at, &a.out)?;
+    match drawn.at_s {
+        Some(t) if drawn.busiest => println!(
+            "wrote {} ({} at t = {t:.3} s, the busiest instant)",
+            a.out.display(),
+            a.plot
+        ),
+        Some(t) => println!("wrote {} ({} at t = {t:.3} s)", a.out.display(), a.plot),
+        None => println!("wrote {} ({})", a.out.display(), a.plot),
+    }
+    write_exports(&p, &a.plan)
 }
 
 /// `--from`/`--to` as a point.

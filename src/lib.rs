@@ -9,6 +9,7 @@ use hydroplan_core::Machine;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod cli;
+pub mod figure;
 
 /// The machine: from `dir` when given, else the one built into the program.
 pub fn load_machine(dir: Option<&Path>) -> anyhow::Result<Machine> {
