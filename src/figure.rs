@@ -55,6 +55,9 @@ pub mod palette {
 const JOINT_NAMES: [&str; 3] = ["swing", "boom", "stick"];
 const FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 const FONT: &str = "sans-serif";
+/// How far past the motion's end an instant may lie and still be taken as its end (s): the
+/// rounding of the end time's own arithmetic.
+const AT_SLACK_S: f64 = 1e-9;
 /// Width of the legend column at the right of every figure (pixels).
 const LEGEND_WIDTH: u32 = 300;
 
@@ -205,7 +208,7 @@ pub fn busiest_instant(samples: &[Sample]) -> Option<f64> {
 
 /// Draws `plot` of `plan` to `out` (PNG or SVG by its extension), titled with `preset` and the
 /// payload. `at` puts the cursor there (time plots) or picks the gauges' instant (default: the
-/// [`busiest_instant`]); it must lie within the motion.
+/// [`busiest_instant`]); it must lie within the motion. See [`encode`] for the bytes alone.
 pub fn draw(
     plot: PlotKind,
     plan: &Plan,
@@ -215,13 +218,27 @@ pub fn draw(
     out: &Path,
 ) -> Result<Drawn, FigureError> {
     let format = Format::of(out)?;
+    let (bytes, drawn) = encode(plot, plan, machine, preset, at, format)?;
+    write_atomically(out, &bytes)?;
+    Ok(drawn)
+}
+
+/// The file [`draw`] writes, as bytes in `format`, and what it drew.
+pub fn encode(
+    plot: PlotKind,
+    plan: &Plan,
+    machine: &Machine,
+    preset: &str,
+    at: Option<f64>,
+    format: Format,
+) -> Result<(Vec<u8>, Drawn), FigureError> {
     let samples = plan.samples();
     if samples.is_empty() {
         return Err(FigureError::NoSamples);
     }
     let duration = plan.duration();
     if let Some(t) = at
-        && !(t.is_finite() && (0.0..=duration + 1e-9).contains(&t))
+        && !(t.is_finite() && (0.0..=duration + AT_SLACK_S).contains(&t))
     {
         return Err(FigureError::OutsidePlan {
             at_s: t,
@@ -265,8 +282,7 @@ pub fn draw(
             text.into_bytes()
         }
     };
-    write_atomically(out, &bytes)?;
-    Ok(Drawn { format, at_s, busiest })
+    Ok((bytes, Drawn { format, at_s, busiest }))
 }
 
 /// Registers the committed DejaVu Sans as plotters' sans-serif, once per process.
@@ -408,7 +424,7 @@ impl Figure<'_> {
             PlotKind::Gauges => self.gauges(&plot_area)?,
             _ => {
                 let (series, y_desc, top) = self.time_series();
-                time_plot(&plot_area, &series, y_desc, self.plan.duration(), top)?;
+                time_plot(&plot_area, &series, y_desc, top)?;
                 series
                     .iter()
                     .map(|s| Key {
@@ -724,10 +740,15 @@ fn time_plot<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     series: &[Series],
     y_desc: &str,
-    duration: f64,
     top: f64,
 ) -> DrawResult<DB> {
     let (lo, hi) = y_bounds(series, top);
+    // The longest curve sets the time axis: the constant scaling can outlast the motion shown.
+    let end = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .filter(|t| t.is_finite())
+        .fold(1e-6, f64::max);
     let mut chart = ChartBuilder::on(area)
         .margin_top(10)
         .margin_bottom(12)
@@ -735,8 +756,8 @@ fn time_plot<DB: DrawingBackend>(
         .margin_right(20)
         .x_label_area_size(50)
         .y_label_area_size(80)
-        .build_cartesian_2d(0.0..duration.max(1e-6), lo..hi)?;
-    let (x_ticks, y_ticks) = (ticks(duration), ticks(hi - lo));
+        .build_cartesian_2d(0.0..end, lo..hi)?;
+    let (x_ticks, y_ticks) = (ticks(end), ticks(hi - lo));
     chart
         .configure_mesh()
         .x_label_formatter(&x_ticks)

@@ -449,3 +449,34 @@ fn a_figure_that_cannot_be_written_leaves_no_part_of_a_file() {
     assert!(e.contains("missing/f.png"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_preset_named_with_xml_characters_still_gives_an_svg_that_parses() {
+    let d = dir("xml-name");
+    let text = std::fs::read_to_string(preset()).unwrap();
+    let renamed: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("name = ") {
+                r#"name = "Cell <A> & \"B\"""#.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let file = d.join("named.toml");
+    std::fs::write(&file, renamed).unwrap();
+    let out = d.join("f.svg");
+    let run = bin()
+        .arg("figure")
+        .arg(&file)
+        .args(["--plot", "flows", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    ok(&run);
+    let s = svg(&out);
+    assert!(s.texts[0].contains(r#"Cell <A> & "B""#), "{:?}", s.texts[0]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
