@@ -173,12 +173,12 @@ pub enum FigureError {
         msg: String,
     },
     /// The file could not be written.
-    #[error("cannot write {}: {source}", path.display())]
+    #[error("cannot write {}: {cause}", path.display())]
     Write {
         /// The output path.
         path: PathBuf,
-        /// The error of the file system.
-        source: std::io::Error,
+        /// The error of the file system (in the message, so not a `source` too).
+        cause: std::io::Error,
     },
 }
 
@@ -312,9 +312,9 @@ fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, png::EncodingEr
 /// Writes `bytes` to a temporary file beside `out`, then renames it over `out`: a reader sees
 /// the old file or the whole new one, never part of it; on failure the temporary file is removed.
 pub fn write_atomically(out: &Path, bytes: &[u8]) -> Result<(), FigureError> {
-    let werr = |source| FigureError::Write {
+    let werr = |cause| FigureError::Write {
         path: out.to_path_buf(),
-        source,
+        cause,
     };
     let Some(name) = out.file_name() else {
         return Err(werr(std::io::Error::new(

@@ -440,7 +440,8 @@ fn a_figure_that_cannot_be_written_leaves_no_part_of_a_file() {
     let out = d.join("taken.svg");
     std::fs::create_dir(&out).unwrap();
     let e = refused(&figure("flows", &out, &[]));
-    assert!(e.contains("taken.svg"), "{e}");
+    // Named once, with the file system's reason once.
+    assert!(e.contains("taken.svg") && e.matches("os error").count() == 1, "{e}");
     let names: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names, vec![std::ffi::OsString::from("taken.svg")]);
     // A folder that does not exist.
