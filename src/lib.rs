@@ -11,6 +11,7 @@ use hydroplan_core::Machine;
 pub mod app;
 pub mod cli;
 mod energy;
+pub mod figure;
 pub mod records;
 pub mod simulate;
 
