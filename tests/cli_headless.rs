@@ -796,3 +796,76 @@ fn records_errors_name_the_trainee_or_the_file() {
     fails_with(&["records", "list", "--records", j], "is not a records database");
     fails_with(&["records", "list", "--records", j], j);
 }
+
+#[test]
+fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
+    let (csv, json) = (tmp("sim.csv"), tmp("sim.json"));
+    let out = bin()
+        .args(["simulate", "--feedback", "pi", "--payload", "500"])
+        .arg(preset("example1_pick_and_place.toml"))
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(stdout.contains("grapple deviation"), "{stdout}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for c in [
+        "t_s",
+        "swing_deg",
+        "boom_deg",
+        "stick_deg",
+        "x_m",
+        "y_m",
+        "z_m",
+        "deviation_mm",
+        "p1_mpa",
+        "p2_mpa",
+        "q_pump_lpm",
+        "relief_lpm",
+    ] {
+        assert!(header.contains(&c), "{c} missing from {header:?}");
+    }
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for k in [
+        "motion_time_s",
+        "max_deviation_mm",
+        "rms_deviation_mm",
+        "end_deviation_mm",
+        "max_pressure_mpa",
+        "energy_kj",
+        "fuel_g",
+        "feedback",
+    ] {
+        assert!(v.get(k).is_some(), "{k} missing from {v}");
+    }
+    assert_eq!(v["feedback"], "pi");
+    let dev = col("deviation_mm");
+    let max_dev = rows.iter().map(|r| r[dev]).fold(0.0, f64::max);
+    assert!((max_dev - v["max_deviation_mm"].as_f64().unwrap()).abs() < 1e-3);
+    let last = rows.last().unwrap();
+    assert!((last[col("t_s")] - v["motion_time_s"].as_f64().unwrap()).abs() < 1e-6);
+    assert!((last[dev] - v["end_deviation_mm"].as_f64().unwrap()).abs() < 1e-3);
+    let p_max = rows
+        .iter()
+        .map(|r| r[col("p1_mpa")].max(r[col("p2_mpa")]))
+        .fold(0.0, f64::max);
+    assert!(v["max_pressure_mpa"].as_f64().unwrap() >= p_max - 1e-6);
+    assert!(v["energy_kj"].as_f64().unwrap() > 0.0 && v["fuel_g"].as_f64().unwrap() > 0.0);
+    let bad = bin()
+        .args(["simulate", "example1_pick_and_place", "--feedback", "pd"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8(bad.stderr).unwrap();
+    assert!(err.contains("--feedback") && err.contains("pd"), "{err}");
+}
