@@ -154,3 +154,18 @@ fn feedback_brings_the_grapple_closer_to_the_plan() {
     assert!(closed.end_deviation_m < open.end_deviation_m);
     assert!(closed.rms_deviation_m < open.rms_deviation_m);
 }
+
+#[test]
+fn the_pump_energy_agrees_with_the_steady_state_estimate() {
+    // Two ways to the same work: the twin's quadrature of (P1 + P2) Q over its own states, and
+    // the trapezoid over the plan's steady-state operating points. Slow enough that the fluid
+    // dynamics add little.
+    let m = Machine::bundled().unwrap();
+    for payload in [0.0, 2000.0] {
+        let plan = short_plan(&m, 3.0, payload);
+        let twin = fly(&m, &plan, Feedback::None).unwrap().energy.pump_work_j;
+        let steady = crate::energy::plan_energy(&m, &plan).energy_kj * 1e3;
+        eprintln!("{payload} kg: twin {twin:.0} J, steady state {steady:.0} J");
+        assert_relative_eq!(twin, steady, max_relative = 0.02);
+    }
+}
