@@ -67,6 +67,7 @@ fn main() -> Result<(), hydroplan_core::Error> {
                 .map(|i| Obstacle::boxed(&format!("b{i}"), [-8.0 - i as f64, 9.0, 0.0], [0.5, 0.5, 0.5], 0.0))
                 .collect(),
             ground_z_m: Some(-2.0),
+            ..Scene::default()
         };
         let cell = Cell::new(&scene)?;
         for samples in [100usize, 500, 2000] {

@@ -235,6 +235,7 @@ mod tests {
         let bad = Scene {
             obstacles: vec![Obstacle::boxed("x", [0.0; 3], [0.0; 3], 0.0)],
             ground_z_m: None,
+            ..Scene::default()
         };
         let in_bad = PlanRequest { scene: bad, ..req };
         assert!(matches!(check_path(&m, &in_bad), Err(Error::BadScene { .. })));

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::Chain;
 use crate::error::{Error, Result};
+use crate::fences::FenceSpec;
 use crate::kinematics::Joints;
 use crate::spline::JointState;
 
@@ -139,14 +140,19 @@ impl Obstacle {
     }
 }
 
-/// The work cell around the machine: obstacles and an optional ground plane z = `ground_z_m`
-/// (base frame). The machine's own undercarriage is always part of the check.
+/// The work cell around the machine: obstacles, an optional ground plane z = `ground_z_m`
+/// (base frame) and the virtual fences of `fences.rs`. The machine's own undercarriage is always
+/// part of the check.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Scene {
     /// Obstacles.
     pub obstacles: Vec<Obstacle>,
     /// Height of the ground (m, base frame); `None`: no ground (the path may reach below the tracks).
     pub ground_z_m: Option<f64>,
+    /// Virtual fences (a preset's `[fences]`): constraints of every plan, and where teach and
+    /// teleop slow down and stop.
+    #[serde(default, skip_serializing_if = "FenceSpec::is_unset")]
+    pub fences: FenceSpec,
 }
 
 impl Scene {
@@ -156,12 +162,16 @@ impl Scene {
         for o in &self.obstacles {
             o.shape()?;
         }
-        match self.ground_z_m {
-            Some(g) if !g.is_finite() => Err(Error::BadScene {
+        if let Some(g) = self.ground_z_m
+            && !g.is_finite()
+        {
+            return Err(Error::BadScene {
                 msg: format!("ground_z_m = {g} must be a finite height in m"),
-            }),
-            _ => Ok(()),
+            });
         }
+        self.fences
+            .validate(self.ground_z_m)
+            .map_err(|e| Error::BadScene { msg: e.msg })
     }
 }
 
@@ -382,19 +392,33 @@ impl ArmGeometry {
         let mut sum = 0.0;
         self.each_pair(chain, cell, q, |a_pose, a, b_pose, b, _, _| {
             // parry answers every pair of convex primitives used here; where they overlap, its
-            // contact gives the penetration depth (asked with the obstacle first: parry's
-            // contact of a shape against a half-space in the second place does not hold).
+            // contact gives the penetration depth.
             let d = query::distance(a_pose, a, b_pose, b).unwrap_or(0.0);
             if d >= margin_m {
                 return;
             }
-            let signed = match query::contact(b_pose, b, a_pose, a, 0.0) {
-                Ok(Some(c)) if d <= 0.0 => c.dist.min(0.0),
-                _ => d,
-            };
-            sum += margin_m - signed;
+            sum += margin_m - signed_distance(a_pose, a, b_pose, b, d);
         });
         sum
+    }
+
+    /// Calls `f(part pose, part shape, link, moving link index)` for every arm part at joint
+    /// angles `q`: what a query against shapes of its own (the fences of `fences.rs`) runs over.
+    pub(crate) fn each_part(
+        &self,
+        chain: &Chain,
+        q: &Joints,
+        mut f: impl FnMut(&Isometry3<f64>, &dyn Shape, &str, usize),
+    ) {
+        let poses = chain.world_from_moving(q);
+        for p in &self.parts {
+            f(
+                &(poses[p.moving] * p.moving_from_shape),
+                p.shape.as_ref(),
+                &p.link,
+                p.moving,
+            );
+        }
     }
 
     /// Calls `f(distance, part, other)` for every pair of an arm part and what it could hit.
@@ -436,13 +460,8 @@ impl ArmGeometry {
     /// joint's travel bounded by Δt · (max endpoint speed + Δt/2 · max endpoint acceleration),
     /// times R_j, half of it since every instant is within Δt/2 of one of the two.
     pub fn sweep_bound(&self, a: &JointState, b: &JointState, dt: f64) -> f64 {
-        (0..3)
-            .map(|j| {
-                let v = a.vel[j].abs().max(b.vel[j].abs()) + 0.5 * dt * a.acc[j].abs().max(b.acc[j].abs());
-                let travel = (dt * v).max((b.pos[j] - a.pos[j]).abs());
-                self.reach[j] * 0.5 * travel
-            })
-            .sum()
+        let half = half_travel(a, b, dt);
+        (0..3).map(|j| self.reach[j] * half[j]).sum()
     }
 
     /// Checks a motion: its clearance stays ≥ `margin_m` at every instant between the first and
@@ -483,65 +502,117 @@ impl ArmGeometry {
         samples: &[(f64, JointState, Option<Clearance>)],
         state_at: &dyn Fn(f64) -> JointState,
     ) -> Option<Contact> {
-        let mut prev: Option<(f64, JointState, Option<&Clearance>)> = None;
-        for (t, s, c) in samples {
-            let (t, s, c) = (*t, *s, c.as_ref());
-            if let Some(c) = c
-                && c.distance_m < margin_m
-            {
-                return Some(Contact {
-                    t,
-                    clearance: c.clone(),
-                });
-            }
-            if let Some((t0, s0, c0)) = prev.take()
-                && let Some(hit) = self.check_span(
-                    chain,
-                    cell,
-                    margin_m,
-                    (t0, s0, c0.map_or(f64::INFINITY, |c| c.distance_m)),
-                    (t, s, c.map_or(f64::INFINITY, |c| c.distance_m)),
-                    state_at,
-                    0,
-                )
-            {
-                return Some(hit);
-            }
-            prev = Some((t, s, c));
-        }
-        None
+        first_below(
+            samples,
+            margin_m,
+            &|c: &Clearance| c.distance_m,
+            &|s: &JointState| self.clearance(chain, cell, &s.pos),
+            &|a, b, dt| self.sweep_bound(a, b, dt),
+            state_at,
+        )
+        .map(|(t, clearance)| Contact { t, clearance })
     }
+}
 
-    /// One span between two clear samples: clear when both clearances exceed the margin by the
+/// Half of each joint's travel between two states of a motion Δt apart (rad): the travel bounded
+/// by Δt · (max endpoint speed + Δt/2 · max endpoint acceleration) or the change itself, halved
+/// since every instant is within Δt/2 of one of the two.
+pub(crate) fn half_travel(a: &JointState, b: &JointState, dt: f64) -> Joints {
+    std::array::from_fn(|j| {
+        let v = a.vel[j].abs().max(b.vel[j].abs()) + 0.5 * dt * a.acc[j].abs().max(b.acc[j].abs());
+        0.5 * (dt * v).max((b.pos[j] - a.pos[j]).abs())
+    })
+}
+
+/// The first instant of a sampled motion where a distance falls below `floor`: `samples` (time,
+/// state and what `measure` gave there, sorted by time) are checked in turn, and each span
+/// between two clear samples whose distances do not exceed the floor by `sweep` (the most the
+/// distance can change between them) is halved at the motion's own state (`state_at`) until it
+/// is clear or a state inside falls below. The one check behind the clearance of the cell and the
+/// fences; `measure` giving `None` means nothing there to come near.
+pub(crate) fn first_below<T: Clone>(
+    samples: &[(f64, JointState, Option<T>)],
+    floor: f64,
+    distance: &dyn Fn(&T) -> f64,
+    measure: &dyn Fn(&JointState) -> Option<T>,
+    sweep: &dyn Fn(&JointState, &JointState, f64) -> f64,
+    state_at: &dyn Fn(f64) -> JointState,
+) -> Option<(f64, T)> {
+    let probe = Probe {
+        floor,
+        distance,
+        measure,
+        sweep,
+        state_at,
+    };
+    let mut prev: Option<(f64, JointState, Option<&T>)> = None;
+    for (t, s, c) in samples {
+        let (t, s, c) = (*t, *s, c.as_ref());
+        if let Some(c) = c
+            && distance(c) < floor
+        {
+            return Some((t, c.clone()));
+        }
+        if let Some((t0, s0, c0)) = prev.take()
+            && let Some(hit) = probe.span(
+                (t0, s0, c0.map_or(f64::INFINITY, distance)),
+                (t, s, c.map_or(f64::INFINITY, distance)),
+                0,
+            )
+        {
+            return Some(hit);
+        }
+        prev = Some((t, s, c));
+    }
+    None
+}
+
+/// What [`first_below`] checks a motion with.
+struct Probe<'a, T> {
+    floor: f64,
+    distance: &'a dyn Fn(&T) -> f64,
+    measure: &'a dyn Fn(&JointState) -> Option<T>,
+    sweep: &'a dyn Fn(&JointState, &JointState, f64) -> f64,
+    state_at: &'a dyn Fn(f64) -> JointState,
+}
+
+impl<T> Probe<'_, T> {
+    /// One span between two clear samples: clear when both distances exceed the floor by the
     /// sweep bound, else split at the middle (at most `MAX_SPLITS` deep, then the middle sample
     /// decides).
-    #[allow(clippy::too_many_arguments)]
-    fn check_span(
-        &self,
-        chain: &Chain,
-        cell: &Cell,
-        margin_m: f64,
-        a: (f64, JointState, f64),
-        b: (f64, JointState, f64),
-        state_at: &dyn Fn(f64) -> JointState,
-        depth: usize,
-    ) -> Option<Contact> {
+    fn span(&self, a: (f64, JointState, f64), b: (f64, JointState, f64), depth: usize) -> Option<(f64, T)> {
         let dt = b.0 - a.0;
-        if a.2.min(b.2) - self.sweep_bound(&a.1, &b.1, dt) >= margin_m || dt <= 0.0 {
+        if a.2.min(b.2) - (self.sweep)(&a.1, &b.1, dt) >= self.floor || dt <= 0.0 {
             return None;
         }
         let tm = 0.5 * (a.0 + b.0);
-        let sm = state_at(tm);
-        let cm = self.clearance(chain, cell, &sm.pos)?;
-        if cm.distance_m < margin_m {
-            return Some(Contact { t: tm, clearance: cm });
+        let sm = (self.state_at)(tm);
+        let cm = (self.measure)(&sm)?;
+        let dm = (self.distance)(&cm);
+        if dm < self.floor {
+            return Some((tm, cm));
         }
         if depth >= MAX_SPLITS {
             return None;
         }
-        let mid = (tm, sm, cm.distance_m);
-        self.check_span(chain, cell, margin_m, a, mid, state_at, depth + 1)
-            .or_else(|| self.check_span(chain, cell, margin_m, mid, b, state_at, depth + 1))
+        let mid = (tm, sm, dm);
+        self.span(a, mid, depth + 1).or_else(|| self.span(mid, b, depth + 1))
+    }
+}
+
+/// The signed distance between two shapes whose distance `d` parry gave: `d` apart, and where
+/// they touch or overlap, minus the penetration depth (asked with the second shape, the cell's,
+/// first: parry's contact of a shape against a half-space in the second place does not hold).
+pub(crate) fn signed_distance(
+    a_pose: &Isometry3<f64>,
+    a: &dyn Shape,
+    b_pose: &Isometry3<f64>,
+    b: &dyn Shape,
+    d: f64,
+) -> f64 {
+    match query::contact(b_pose, b, a_pose, a, 0.0) {
+        Ok(Some(c)) if d <= 0.0 => c.dist.min(0.0),
+        _ => d,
     }
 }
 
@@ -608,6 +679,7 @@ mod tests {
                 &Cell::new(&Scene {
                     obstacles: vec![],
                     ground_z_m: Some(tip_z - 0.8),
+                    ..Scene::default()
                 })
                 .unwrap(),
                 &q,
@@ -619,6 +691,7 @@ mod tests {
                 &Cell::new(&Scene {
                     obstacles: vec![],
                     ground_z_m: Some(tip_z - 1.3),
+                    ..Scene::default()
                 })
                 .unwrap(),
                 &q,
@@ -641,6 +714,7 @@ mod tests {
             Cell::new(&Scene {
                 obstacles: vec![],
                 ground_z_m: Some(tip_z - ground),
+                ..Scene::default()
             })
             .unwrap()
         };
@@ -670,6 +744,7 @@ mod tests {
                 let cell = Cell::new(&Scene {
                     obstacles: vec![Obstacle::boxed("crate", [c.x, c.y + dx, c.z], [0.5, 0.5, 0.5], 0.0)],
                     ground_z_m: None,
+                    ..Scene::default()
                 })
                 .unwrap();
                 g.clearance_shortfall(&m.chain, &cell, &q, 0.2)
@@ -695,6 +770,7 @@ mod tests {
                 0.0,
             )],
             ground_z_m: None,
+            ..Scene::default()
         })
         .unwrap();
         let per_link = g.link_clearances(&m.chain, &cell, &q);
@@ -725,6 +801,7 @@ mod tests {
         let cell = Cell::new(&Scene {
             obstacles: vec![Obstacle::boxed("crate", tip, [0.5, 0.5, 0.5], 30.0)],
             ground_z_m: None,
+            ..Scene::default()
         })
         .unwrap();
         let c = g.clearance(&m.chain, &cell, &q).unwrap();
@@ -770,6 +847,7 @@ mod tests {
         let cell = Cell::new(&Scene {
             obstacles: vec![plate],
             ground_z_m: None,
+            ..Scene::default()
         })
         .unwrap();
         let ends = [(0.0, state_at(0.0)), (1.0, state_at(1.0))];
@@ -791,6 +869,7 @@ mod tests {
         let bad = Scene {
             obstacles: vec![Obstacle::boxed("flat", [1.0, 0.0, 0.0], [1.0, 0.0, 1.0], 0.0)],
             ground_z_m: None,
+            ..Scene::default()
         };
         assert!(matches!(Cell::new(&bad), Err(Error::BadScene { .. })));
         let both = Obstacle {
@@ -804,14 +883,16 @@ mod tests {
         assert!(matches!(
             Cell::new(&Scene {
                 obstacles: vec![both],
-                ground_z_m: None
+                ground_z_m: None,
+                ..Scene::default()
             }),
             Err(Error::BadScene { .. })
         ));
         assert!(matches!(
             Cell::new(&Scene {
                 obstacles: vec![],
-                ground_z_m: Some(f64::NAN)
+                ground_z_m: Some(f64::NAN),
+                ..Scene::default()
             }),
             Err(Error::BadScene { .. })
         ));

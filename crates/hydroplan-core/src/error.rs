@@ -187,6 +187,26 @@ pub enum Error {
         /// The clearance margin the request asks for (m).
         margin_m: f64,
     },
+    /// The motion crosses a virtual fence of the preset's `[fences]` (`fences.rs`): a ceiling, a
+    /// floor, the swing sector or a keep-out volume.
+    #[error(
+        "the {link} crosses the fence '{fence}' {}, {beyond_m:.3} m beyond it; move that knot back inside the fences or move the fence in the preset's [fences]",
+        match t_s { Some(t) => format!("at t = {t:.2} s near knot {knot}"), None => format!("at knot {knot}") }
+    )]
+    FenceCrossed {
+        /// The fence: `ceiling`, `floor`, `swing min`, `swing max` or the keep-out's name.
+        fence: String,
+        /// The arm's link that crosses it (URDF name), or `swing` for the swing sector.
+        link: String,
+        /// Time of the crossing from the start of the motion (s); `None` for a knot found beyond
+        /// a fence before anything is planned.
+        t_s: Option<f64>,
+        /// Index of the knot passed nearest that time, or the knot beyond the fence (from 0).
+        knot: usize,
+        /// How far beyond the fence the arm is there (m; for the swing sector, of arc at the
+        /// grapple's radius).
+        beyond_m: f64,
+    },
     /// The route search (Sec. 5.2's candidate paths) found no collision-free, feasible way from
     /// the start to the goal through the work cell.
     #[error("no route: {reason}")]

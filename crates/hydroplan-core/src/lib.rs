@@ -7,7 +7,7 @@
 //! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); [`stability`]
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
 //! the time-optimal parameterization along the path; plus
-//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, and [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths).
+//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`fences`]: the virtual fences teach and teleop stop at and plans keep inside, and [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths).
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -31,6 +31,7 @@ pub mod demos;
 pub mod dynamics;
 pub mod error;
 pub mod export;
+pub mod fences;
 pub mod hydraulics;
 pub mod kinematics;
 pub mod machine;
@@ -50,6 +51,7 @@ pub mod topp;
 pub use check::{CheckReport, check_path};
 pub use collision::{Obstacle, Scene};
 pub use error::{Error, Result};
+pub use fences::{CommandScale, FenceDistance, FenceSpec, Fences};
 pub use kinematics::{JOINT_NAMES, Joints};
 pub use machine::{Machine, MachineSources};
 pub use path::Knots;

@@ -4,7 +4,10 @@
 //! `knots_xyz_m = [[x, y, z], …]` (m, Appendix A base frame) or
 //! `knots_joint_deg = [[swing, boom, stick], …]` (deg); optional work cell (`collision.rs`):
 //! `ground_z_m` (m, base frame) and `obstacles = [{ name, box = { center_m, size_m, yaw_deg } }`
-//! or `{ name, cylinder = { center_m, radius_m, height_m } }, …]`. Unknown keys are errors.
+//! or `{ name, cylinder = { center_m, radius_m, height_m } }, …]`; optional virtual fences
+//! (`fences.rs`): a `[fences]` table of `ceiling_z_m`, `floor_z_m` (m, at or above `ground_z_m`),
+//! `swing_deg = [min, max]`, `keep_out = [{ name, box = { center_m, size_m, yaw_deg } }, …]`,
+//! `braking_distance_m` and `stop_tolerance_m`. Unknown keys are errors.
 
 use std::io::Write;
 use std::path::Path;
@@ -13,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::collision::{Obstacle, Scene};
 use crate::error::{Error, Result, decode_utf8, line_col};
+use crate::fences::FenceSpec;
 use crate::path::Knots;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,6 +38,8 @@ struct PresetFile {
     knot_tolerance_m: Option<KnotTolerance>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     obstacles: Vec<Obstacle>,
+    #[serde(default, skip_serializing_if = "FenceSpec::is_unset")]
+    fences: FenceSpec,
 }
 
 /// How far the planner may move the knots (m, [`PlanRequest::knot_tolerance_m`](crate::PlanRequest::knot_tolerance_m)): one radius for
@@ -86,6 +92,7 @@ pub const BUNDLED: &[(&str, &str)] = &[
     ),
     ("truck_loading", include_str!("../../../presets/truck_loading.toml")),
     ("walled_cell", include_str!("../../../presets/walled_cell.toml")),
+    ("fenced_cell", include_str!("../../../presets/fenced_cell.toml")),
 ];
 
 /// Label used in place of a folder for the embedded presets in messages.
@@ -178,9 +185,18 @@ impl Preset {
                 ));
             }
         }
+        // The fences' own keys, each named at its place in the file.
+        if let Err(e) = f.fences.validate(f.ground_z_m) {
+            let at = text
+                .find("[fences]")
+                .and_then(|start| text[start..].find(e.key).map(|o| start + o))
+                .or(at_key(e.key));
+            return Err(err(at, e.msg));
+        }
         let scene = Scene {
             obstacles: f.obstacles,
             ground_z_m: f.ground_z_m,
+            fences: f.fences,
         };
         if let Err(e) = scene.validate() {
             let msg = match e {
@@ -280,6 +296,7 @@ impl Preset {
             ground_z_m: self.scene.ground_z_m,
             knot_tolerance_m: self.knot_tolerance_m.clone(),
             obstacles: self.scene.obstacles.clone(),
+            fences: self.scene.fences.clone(),
         };
         toml::to_string(&f).unwrap_or_default()
     }
@@ -346,6 +363,7 @@ mod tests {
                     post,
                 ],
                 ground_z_m: Some(-2.0),
+                ..Scene::default()
             },
             knot_tolerance_m: Some(KnotTolerance::PerKnot(vec![0.0, 0.25])),
         };
@@ -375,6 +393,67 @@ mod tests {
         assert_eq!(Preset::parse(&one.to_toml(), Path::new("a")).unwrap(), one);
         // Presets without a scene parse to an empty one.
         assert_eq!(Preset::parse(base, Path::new("a")).unwrap().scene, Scene::default());
+    }
+
+    #[test]
+    fn fences_round_trip_and_bad_values_are_refused_naming_their_key() {
+        let base = "knots_xyz_m = [[4, 0, -1], [5, 2, 0]]\nground_z_m = -2.0\n";
+        let good = format!(
+            "{base}[fences]\nceiling_z_m = 4.5\nfloor_z_m = -1.5\nswing_deg = [-10.0, 100.0]\nbraking_distance_m = 0.8\n\
+             keep_out = [{{ name = \"hut\", box = {{ center_m = [-5.0, -5.0, -2.0], size_m = [3.0, 3.0, 3.0] }} }}]\n"
+        );
+        let p = Preset::parse(&good, Path::new("f.toml")).unwrap();
+        let f = &p.scene.fences;
+        assert_eq!(
+            (
+                f.ceiling_z_m,
+                f.floor_z_m,
+                f.swing_deg,
+                f.braking_distance_m,
+                f.stop_tolerance_m
+            ),
+            (Some(4.5), Some(-1.5), Some([-10.0, 100.0]), Some(0.8), None)
+        );
+        assert_eq!(f.keep_out[0].name, "hut");
+        assert_eq!(
+            Preset::parse(&p.to_toml(), Path::new("f.toml")).unwrap(),
+            p,
+            "{}",
+            p.to_toml()
+        );
+        // Each bad value is refused at its line, naming its key.
+        for (bad, key) in [
+            ("swing_deg = [30.0, -10.0]", "swing_deg"),
+            ("swing_deg = [0.0, inf]", "swing_deg"),
+            ("ceiling_z_m = 1.0\nfloor_z_m = 1.5", "floor_z_m"),
+            ("floor_z_m = -2.5", "floor_z_m"),
+            ("ceiling_z_m = nan", "ceiling_z_m"),
+            ("braking_distance_m = 0.0", "braking_distance_m"),
+            ("braking_distance_m = 0.5\nstop_tolerance_m = 0.5", "stop_tolerance_m"),
+            (
+                "keep_out = [{ name = \"hut\", box = { center_m = [0.0, 0.0, 0.0], size_m = [1.0, 0.0, 1.0] } }]",
+                "keep_out",
+            ),
+        ] {
+            let text = format!("{base}[fences]\n{bad}\n");
+            match Preset::parse(&text, Path::new("bad.toml")) {
+                Err(Error::Preset { line, msg, .. }) => {
+                    assert!(msg.contains(&format!("fences.{key}")), "{bad}: {msg}");
+                    let at = text.lines().nth(line - 1).unwrap_or_default();
+                    assert!(at.starts_with(key), "{bad}: line {line} is '{at}'");
+                }
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
+        // Unknown keys, in the table or a keep-out, are errors.
+        for bad in [
+            "wall_z_m = 3.0",
+            "keep_out = [{ name = \"hut\", box = { center_m = [0.0, 0.0, 0.0], size_m = [1.0, 1.0, 1.0] }, colour = 1 }]",
+            "keep_out = [{ name = \"hut\", cylinder = { center_m = [0.0, 0.0, 0.0], radius_m = 1.0, height_m = 1.0 } }]",
+        ] {
+            let e = Preset::parse(&format!("{base}[fences]\n{bad}\n"), Path::new("bad.toml")).unwrap_err();
+            assert!(matches!(e, Error::Preset { line: 4, .. }), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -42,6 +42,7 @@ fn on_a_roadmap_small_enough_to_enumerate_the_search_finds_the_best_of_all_simpl
         chain: &m.chain,
         cell: &cell,
         margin_m: 0.2,
+        fences: None,
     };
     let (start, goal): (Joints, Joints) = ([0.0, -0.3, -1.9], [1.0, 0.3, -1.5]);
     // A 2 × 2 × 1 lattice between them: four nodes, all joined, and the start and the goal.
@@ -88,6 +89,7 @@ fn cell_request(obstacle: [f64; 3], size: f64) -> RouteRequest {
     let scene = Scene {
         ground_z_m: Some(-2.0),
         obstacles: vec![Obstacle::boxed("box", obstacle, [size; 3], 0.0)],
+        ..Scene::default()
     };
     // No polish: the property holds before it (the taught path is a candidate), and the
     // polish's own plans would dominate the test's time.

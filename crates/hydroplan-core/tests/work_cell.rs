@@ -37,6 +37,7 @@ fn a_box_across_the_path_is_reported_with_the_link_and_the_obstacle() {
     let scene = Scene {
         obstacles: vec![Obstacle::boxed("crate", [c.x, c.y, c.z], [0.4, 0.4, 0.4], 20.0)],
         ground_z_m: None,
+        ..Scene::default()
     };
     match hydroplan_core::plan(&m, &in_cell(&req, &scene), &Progress::none()) {
         Err(e @ Error::Collision { .. }) => {
@@ -66,6 +67,7 @@ fn a_box_across_the_path_is_reported_with_the_link_and_the_obstacle() {
     let far = Scene {
         obstacles: vec![Obstacle::boxed("crate", [-c.x, -c.y, c.z], [0.4, 0.4, 0.4], 20.0)],
         ground_z_m: None,
+        ..Scene::default()
     };
     let ok = hydroplan_core::plan(&m, &in_cell(&req, &far), &Progress::none()).unwrap();
     assert_eq!(
@@ -268,6 +270,7 @@ fn example1_with_a_crate_at_knot(k: usize) -> (PlanRequest, Scene) {
     let scene = Scene {
         obstacles: vec![Obstacle::boxed("crate", [c.x, c.y, c.z], [0.4, 0.4, 0.4], 20.0)],
         ground_z_m: None,
+        ..Scene::default()
     };
     (req, scene)
 }

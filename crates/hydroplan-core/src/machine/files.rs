@@ -10,6 +10,7 @@ use serde::Deserialize;
 
 use crate::actuator::{Cylinder, SwingMotor};
 use crate::error::{Error, Result, line_col};
+use crate::fences::FenceDefaults;
 use crate::hydraulics::{Crossover, Hydraulics, PumpCurve, Table, Valve, ValveInput};
 use crate::kinematics::Joints;
 
@@ -101,6 +102,7 @@ struct CylinderFile {
 #[serde(deny_unknown_fields)]
 struct MotionFile {
     continuity: ContinuityFile,
+    fences: FenceDefaults,
 }
 
 #[derive(Debug, Deserialize)]
@@ -109,15 +111,21 @@ struct ContinuityFile {
     joint_jerk_deg_s3: [f64; 3],
 }
 
-/// Reads the required `motion.toml` beside the hydraulics file: the joint jerk bound (rad/s³),
-/// syntax errors at their line and column.
-pub(super) fn parse_motion(path: &Path, text: &str) -> Result<Joints> {
+/// Reads the required `motion.toml` beside the hydraulics file: the joint jerk bound (rad/s³)
+/// and the fences' braking distance and stop tolerance, syntax errors at their line and column.
+pub(super) fn parse_motion(path: &Path, text: &str) -> Result<(Joints, FenceDefaults)> {
     let file: MotionFile = parse_toml(path, text)?;
     let j = file.continuity.joint_jerk_deg_s3;
     if j.iter().any(|v| !(*v > 0.0 && v.is_finite())) {
         return Err(machine_err(path, "joint_jerk_deg_s3 must be three positive numbers"));
     }
-    Ok(j.map(f64::to_radians))
+    if !file.fences.is_valid() {
+        return Err(machine_err(
+            path,
+            "fences.braking_distance_m must be a positive distance and fences.stop_tolerance_m 0 or more, below it",
+        ));
+    }
+    Ok((j.map(f64::to_radians), file.fences))
 }
 
 fn mpa(v: f64) -> f64 {

@@ -14,6 +14,7 @@ use nalgebra::Vector3;
 use crate::collision::ArmGeometry;
 use crate::dynamics::Chain;
 use crate::error::{Error, IoError, Result, decode_utf8, line_col};
+use crate::fences::FenceDefaults;
 use crate::hydraulics::Hydraulics;
 use crate::kinematics::{Joints, Kinematics};
 use crate::stability::{Stability, StabilityError};
@@ -47,6 +48,8 @@ pub struct Machine {
     pub joint_jerk_limit: Joints,
     /// The arm's collision geometry from the URDF's `<collision>` elements, built once here.
     pub geometry: ArmGeometry,
+    /// The fences' braking distance and stop tolerance where a preset gives none (`motion.toml`).
+    pub fence_defaults: FenceDefaults,
 }
 
 /// A machine file that parses but is wrong: the file and what to change.
@@ -227,7 +230,7 @@ impl Machine {
             }
             e => machine_err(&stability_path, e.to_string()),
         })?;
-        let joint_jerk_limit = parse_motion(&src.path(MOTION_FILE), src.text(MOTION_FILE)?)?;
+        let (joint_jerk_limit, fence_defaults) = parse_motion(&src.path(MOTION_FILE), src.text(MOTION_FILE)?)?;
         // The collision geometry, built once: every plan and check of this machine uses it.
         let geometry = ArmGeometry::new(&chain, &urdf).map_err(|e| machine_err(&urdf_path, e.to_string()))?;
         Ok(Self {
@@ -239,6 +242,7 @@ impl Machine {
             urdf_path,
             joint_jerk_limit,
             geometry,
+            fence_defaults,
         })
     }
 

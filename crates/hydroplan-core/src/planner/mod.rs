@@ -23,6 +23,7 @@ use std::time::Instant;
 
 use crate::collision::{Cell, Contact};
 use crate::error::{Error, Result};
+use crate::fences::{Fences, crossing_error, knot_error};
 use crate::machine::Machine;
 use crate::scaling;
 use crate::spline::{JointState, Trajectory};
@@ -51,7 +52,8 @@ pub use tolerance::{FREEING_EVALUATIONS, TOLERANCE_EVALUATIONS};
 /// moves the knots within `req.knot_tolerance_m` where that is not zero (out of a collision
 /// first, where the taught path's motion collides), times the best spline
 /// as `options.timing` says, and checks the whole motion against `req.scene`
-/// ([`Error::Collision`] names the link, the obstacle, the time and the nearest knot).
+/// ([`Error::Collision`] names the link, the obstacle, the time and the nearest knot;
+/// [`Error::FenceCrossed`] the fence of its `[fences]`, as an obstacle).
 pub fn plan(machine: &Machine, req: &PlanRequest, progress: &Progress) -> Result<Plan> {
     if req.knot_tolerance_m.iter().any(|r| *r > 0.0) {
         return tolerance::plan_within_tolerance(machine, req, progress);
@@ -102,6 +104,7 @@ fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Prog
     let path = validate(machine, req)?;
     let opts = req.options;
     let cell = Cell::new(&req.scene)?;
+    let fences = Fences::new(machine, &req.scene)?;
     let chain = machine.chain_with_payload(req.payload_kg);
     let hyd = &machine.hydraulics;
     let joints = &path.joints;
@@ -124,6 +127,14 @@ fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Prog
                 },
             });
         }
+    }
+    // No knot beyond a fence: said before anything is planned.
+    if let Some(e) = joints
+        .iter()
+        .enumerate()
+        .find_map(|(k, q)| knot_error(&fences, machine, k, q))
+    {
+        return Err(e);
     }
     // Holding the payload at the knots themselves must be possible at all.
     if opts.box_limits.is_none() {
@@ -362,6 +373,13 @@ fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Prog
             })
     {
         return Err(collision_error(hit, &knot_times, opts.clearance_margin_m));
+    }
+    // And against the preset's fences, as against an obstacle.
+    if !fences.is_empty() {
+        let states: Vec<(f64, JointState)> = measured.iter().map(|&(t, s, _)| (t, s)).collect();
+        if let Some(c) = fences.check_motion(machine, &states, &|t| topp::state_at(&trajectory, &law, t)) {
+            return Err(crossing_error(c, &knot_times));
+        }
     }
     Ok(Plan {
         taught_knots_xyz: path.xyz.clone(),

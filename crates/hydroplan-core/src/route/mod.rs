@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::collision::Cell;
 use crate::error::{Error, Result};
+use crate::fences::Fences;
 use crate::kinematics::{JOINT_NAMES, Joints};
 use crate::machine::Machine;
 use crate::path::Knots;
@@ -116,8 +117,9 @@ impl RouteProgress<'static> {
 
 /// The lattice of [`roadmap`] for a route from `start` to `goal` at spacing `r` (rad): the
 /// boom's and the stick's whole ranges, the swing between the two plus [`SWING_PAD_DEG`] each
-/// side (within its limits, where it has them), every joint's lattice anchored at the start.
-pub fn lattice_for(machine: &Machine, start: &Joints, goal: &Joints, r: f64) -> Lattice {
+/// side (within its limits, where it has them, and within a fence's swing `sector` [min, max]),
+/// every joint's lattice anchored at the start.
+pub fn lattice_for(machine: &Machine, start: &Joints, goal: &Joints, r: f64, sector: Option<[f64; 2]>) -> Lattice {
     let mut lo = [0.0; 3];
     let mut hi = [0.0; 3];
     for j in 0..3 {
@@ -125,8 +127,12 @@ pub fn lattice_for(machine: &Machine, start: &Joints, goal: &Joints, r: f64) -> 
         let (a, b) = if j == 0 {
             let pad = SWING_PAD_DEG.to_radians();
             let (a, b) = (start[0].min(goal[0]) - pad, start[0].max(goal[0]) + pad);
-            match machine.kinematics.limits[0] {
+            let (a, b) = match machine.kinematics.limits[0] {
                 Some(l) => (a.max(l.min), b.min(l.max)),
+                None => (a, b),
+            };
+            match sector {
+                Some([lo, hi]) => (a.max(lo), b.min(hi)),
                 None => (a, b),
             }
         } else {
@@ -175,11 +181,13 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
     let taught = validate(machine, &base)?;
     let (start, goal) = (taught.joints[0], taught.joints[taught.joints.len() - 1]);
     let cell = Cell::new(&base.scene)?;
+    let fences = Fences::new(machine, &base.scene)?;
     let clear = Clearances {
         geometry: &machine.geometry,
         chain: &machine.chain,
         cell: &cell,
         margin_m: base.options.clearance_margin_m,
+        fences: (!fences.is_empty()).then_some(&fences),
     };
     for (what, q) in [("start", &start), ("goal", &goal)] {
         if let Some(c) = machine.geometry.clearance(&machine.chain, &cell, q)
@@ -189,6 +197,16 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
                 reason: format!(
                     "the {what} pose itself is blocked: the {} is {:.3} m from '{}', within the {:.2} m margin; move the {what}",
                     c.link, c.distance_m, c.obstacle, clear.margin_m
+                ),
+            });
+        }
+    }
+    for (what, q) in [("start", &start), ("goal", &goal)] {
+        if let Some(d) = fences.breached(machine, q).first() {
+            return Err(Error::NoRoute {
+                reason: format!(
+                    "the {what} pose itself is beyond the fence '{}': the {} is {:.3} m past it; move the {what} or the fence",
+                    d.name, d.link, -d.distance_m
                 ),
             });
         }
@@ -228,7 +246,13 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
             time_s: taught_time_s,
         });
     }
-    let lattice = lattice_for(machine, &start, &goal, req.resolution_deg.to_radians());
+    let lattice = lattice_for(
+        machine,
+        &start,
+        &goal,
+        req.resolution_deg.to_radians(),
+        fences.swing_sector(),
+    );
     let roadmap = Roadmap::build(&clear, &lattice, &start, &goal);
     let budget = (req.time_budget_s - started.elapsed().as_secs_f64()).max(0.0);
     let found = search_roadmap(&roadmap, &v, first, plan_knots, budget, progress.on_event)?;
@@ -239,8 +263,15 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
         let counts = lattice.counts();
         let reason = if roadmap.edges[0].is_empty() || roadmap.edges[1].is_empty() || found.candidates_planned == 0 {
             format!(
-                "the roadmap at {} deg ({}×{}×{} lattice over {}, {}, {}) has no collision-free way from the start to the goal: the cell closes the way, or try a finer --resolution",
-                req.resolution_deg, counts[0], counts[1], counts[2], JOINT_NAMES[0], JOINT_NAMES[1], JOINT_NAMES[2]
+                "the roadmap at {} deg ({}×{}×{} lattice over {}, {}, {}) has no collision-free way from the start to the goal: the cell{} closes the way, or try a finer --resolution",
+                req.resolution_deg,
+                counts[0],
+                counts[1],
+                counts[2],
+                JOINT_NAMES[0],
+                JOINT_NAMES[1],
+                JOINT_NAMES[2],
+                fence_names(&fences, machine, &start)
             )
         } else {
             let last = found
@@ -275,6 +306,21 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
         search_time_s: started.elapsed().as_secs_f64(),
         roadmap_size: (roadmap.nodes.len(), roadmap.edge_count()),
     })
+}
+
+/// " with the fences 'a', 'b'" naming the preset's fences (as [`Fences::distances`] lists them),
+/// or nothing where there are none.
+fn fence_names(fences: &Fences, machine: &Machine, q: &Joints) -> String {
+    let names: Vec<String> = fences
+        .distances(machine, q)
+        .into_iter()
+        .map(|d| format!("'{}'", d.name))
+        .collect();
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(" with the fences {}", names.join(", "))
+    }
 }
 
 /// The knot-tolerance search on the route's knots, its inner knots free within `tolerance_m`:

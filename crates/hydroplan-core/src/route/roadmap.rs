@@ -10,7 +10,9 @@
 //! [`SWING_PAD_DEG`] on either side: a route that swings farther away than that and back is
 //! slower than one that does not, unless the cell forces it, and the pad is then what to widen.
 //!
-//! A node is kept when the arm there keeps the clearance margin from the cell. An edge joins
+//! A node is kept when the arm there keeps the clearance margin from the cell and stays inside
+//! the preset's fences (`fences.rs`: a fence's distance d counts as a clearance of d + margin, so
+//! one sweep bound serves both; the swing sector is the lattice's own box). An edge joins
 //! lattice neighbours (the 26 of a cube) when the straight joint segment between them keeps the
 //! margin at every point: between two poses a and b of the segment no arm point moves farther
 //! than Σ_j R_j |b_j − a_j| (R_j the sweep bound of [`crate::collision::ArmGeometry::reach`]),
@@ -20,6 +22,7 @@
 
 use crate::collision::{ArmGeometry, Cell};
 use crate::dynamics::Chain;
+use crate::fences::Fences;
 use crate::kinematics::Joints;
 
 /// Swing beyond the start's and the goal's on either side that the lattice covers (deg).
@@ -56,7 +59,8 @@ impl Lattice {
     }
 }
 
-/// What a roadmap is checked against: the arm, its chain, the cell and the margin (m).
+/// What a roadmap is checked against: the arm, its chain, the cell, the margin (m) and the
+/// preset's fences.
 #[derive(Clone, Copy)]
 pub struct Clearances<'a> {
     /// The arm's collision geometry.
@@ -67,14 +71,23 @@ pub struct Clearances<'a> {
     pub cell: &'a Cell,
     /// The least distance to keep (m).
     pub margin_m: f64,
+    /// The preset's fences, whose walls the arm keeps out of (at distance 0, not the margin).
+    pub fences: Option<&'a Fences>,
 }
 
 impl Clearances<'_> {
-    /// Clearance at a pose (m); infinite where the cell holds nothing the arm can reach.
+    /// Clearance at a pose (m), a fence's distance counted as that plus the margin; infinite
+    /// where the cell and the fences hold nothing the arm can reach.
     pub fn at(&self, q: &Joints) -> f64 {
-        self.geometry
+        let cell = self
+            .geometry
             .clearance(self.chain, self.cell, q)
-            .map_or(f64::INFINITY, |c| c.distance_m)
+            .map_or(f64::INFINITY, |c| c.distance_m);
+        let fence = self
+            .fences
+            .and_then(|f| f.nearest_wall(self.geometry, self.chain, q))
+            .map_or(f64::INFINITY, |d| d.distance_m + self.margin_m);
+        cell.min(fence)
     }
 
     /// Whether the straight joint segment a → b keeps the margin everywhere (see the module
