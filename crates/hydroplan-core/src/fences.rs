@@ -30,7 +30,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::Joints;
 use crate::machine::Machine;
 use crate::spline::JointState;
-use crate::teleop::{JogStep, jog};
+use crate::teleop::{JogStep, TeleopState, jog};
 
 /// Name of the ceiling fence in distances and errors.
 pub const CEILING: &str = "ceiling";
@@ -255,6 +255,9 @@ const PROBE_NOISE_M: f64 = 1e-10;
 /// moves a few centimetres, well within any braking distance, and scaled by d / b a small share
 /// of the distance d left.
 const JOG_SUBSTEP_RAD: f64 = 0.002;
+
+/// Halvings of the spool factor in [`Fences::teleop_spools`]: σ to 2⁻²⁰ of the stroke.
+const TELEOP_BISECTIONS: usize = 20;
 
 impl Fences {
     /// The preset's fences of `scene` (what the planner and the route search check on top of the
@@ -484,6 +487,50 @@ impl Fences {
         }
         step.blocked = blocked;
         (step, least)
+    }
+
+    /// Spool commands for teleop within the fences: the levers' `spools` (as
+    /// [`teleop_step`](crate::teleop::teleop_step) takes them) scaled by one factor σ ∈ [0, 1],
+    /// the largest whose joint velocity from the valves (the forward solve at the present loads)
+    /// is no faster than [`Fences::command_scale`] of the unscaled one allows. The velocity, not
+    /// the spool, is scaled: an open-centre valve moves nothing below a part of its stroke, so a
+    /// spool scaled by d / b would stop the arm well before the fence. Returns the spools and the
+    /// scale.
+    pub fn teleop_spools(
+        &self,
+        machine: &Machine,
+        chain: &Chain,
+        state: &TeleopState,
+        spools: [f64; 3],
+    ) -> ([f64; 3], CommandScale) {
+        let hyd = &machine.hydraulics;
+        let q = state.q;
+        let torque = chain.inverse_dynamics(&q, &state.qd, &[0.0; 3], 1.0);
+        let velocity = |sigma: f64| {
+            let s = spools.map(|v| v * sigma);
+            hyd.forward(s, &hyd.unit_demands(s, &q, &torque)).joint_velocity
+        };
+        let full = velocity(1.0);
+        let scale = self.command_scale(machine, &q, &full);
+        if scale.factor >= 1.0 {
+            return (spools, scale);
+        }
+        if scale.factor <= 0.0 {
+            return ([0.0; 3], scale);
+        }
+        let speed = |v: &Joints| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        let target = scale.factor * speed(&full);
+        // The delivered speed grows with the spools' stroke: bisect for the largest σ within it.
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..TELEOP_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if speed(&velocity(mid)) <= target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (spools.map(|v| v * lo), scale)
     }
 
     /// The first instant a motion crosses a fence (distance below 0): `samples` (time and state,
@@ -784,7 +831,7 @@ mod tests {
         }
         let stop = f.nearest(&m, &q).unwrap().distance_m;
         eprintln!(
-            "joint jog: stopped {stop:.4} m from the ceiling (tolerance {:.3} m)",
+            "joint jog: stopped {stop:.5} m from the ceiling (tolerance {:.3} m)",
             f.stop_tolerance_m()
         );
         assert_eq!(last, 0.0);
@@ -813,7 +860,7 @@ mod tests {
         }
         let stop = f.nearest(&m, &q).unwrap().distance_m;
         eprintln!(
-            "Cartesian jog: stopped {stop:.4} m from the ceiling (tolerance {:.3} m)",
+            "Cartesian jog: stopped {stop:.5} m from the ceiling (tolerance {:.3} m)",
             f.stop_tolerance_m()
         );
         assert!(least >= 0.0 && stop <= f.stop_tolerance_m(), "{stop} {least}");
@@ -825,6 +872,33 @@ mod tests {
         assert!(s.factor > 0.0, "{s:?}");
         assert!(m.forward(&away.q)[2] < m.forward(&q)[2] - 0.05);
         assert!(f.nearest(&m, &away.q).unwrap().distance_m > stop);
+    }
+
+    #[test]
+    fn a_teleop_boom_lever_held_up_stops_at_the_ceiling_within_the_tolerance() {
+        let m = machine();
+        let chain = m.chain_with_payload(0.0);
+        let q0 = [0.3, 0.2, -1.0];
+        let f = ceiling(&m, top(&m, &q0) + 1.5);
+        let mut state = TeleopState { q: q0, qd: [0.0; 3] };
+        let mut least = f64::INFINITY;
+        let mut scale = None;
+        for _ in 0..480 {
+            let (spools, s) = f.teleop_spools(&m, &chain, &state, [0.0, 1.0, 0.0]);
+            state = crate::teleop::teleop_step(&m.hydraulics, &m.kinematics, &chain, &state, spools, 1.0 / 60.0).state;
+            scale = Some(s);
+            least = least.min(f.nearest(&m, &state.q).unwrap().distance_m);
+        }
+        let stop = f.nearest(&m, &state.q).unwrap().distance_m;
+        eprintln!(
+            "teleop lever: stopped {stop:.5} m from the ceiling (tolerance {:.3} m)",
+            f.stop_tolerance_m()
+        );
+        assert!(least >= 0.0 && stop <= f.stop_tolerance_m(), "{stop} {least}");
+        assert_eq!(scale.unwrap().factor, 0.0);
+        // Lowering the boom from there is not held back.
+        let (down, s) = f.teleop_spools(&m, &chain, &state, [0.0, -1.0, 0.0]);
+        assert_eq!((down, s.factor), ([0.0, -1.0, 0.0], 1.0));
     }
 
     #[test]
