@@ -1,12 +1,13 @@
 //! Checking a taught path without planning it (as an offline robot programming tool checks a
 //! taught program against its cell): each knot's reach and joint limits (eq. A.6, Table A.1),
 //! the joint spline between the knots against the limits, and the whole motion against the work
-//! cell (`collision.rs`). The spline is the planner's first one, over the lower bound V0′ of
+//! cell (`collision.rs`) and its fences (`fences.rs`). The spline is the planner's first one, over the lower bound V0′ of
 //! eq. (3.48); the planner's search re-shapes it (other h_i ratios), so a clean check is a
 //! strong hint, not a guarantee, and the plan itself is checked again.
 
 use crate::collision::Cell;
 use crate::error::{Error, Result};
+use crate::fences::{Fences, crossing_error, knot_error};
 use crate::kinematics::{JOINT_NAMES, Joints};
 use crate::machine::Machine;
 use crate::path::Knots;
@@ -32,7 +33,8 @@ pub struct CheckReport {
     /// A problem of the path as a whole (too few or duplicate knots, a bad option or payload, the
     /// spline leaving a joint limit between knots); `None` when it has none.
     pub path: Option<Error>,
-    /// The first contact closer than the margin, as [`Error::Collision`].
+    /// The first contact closer than the margin, as [`Error::Collision`], or else the first
+    /// crossing of a fence of the scene's `[fences]`, as [`Error::FenceCrossed`].
     pub collision: Option<Error>,
     /// Least clearance along the checked motion (m); `None` when the path could not be built.
     pub least_clearance_m: Option<f64>,
@@ -52,6 +54,7 @@ impl CheckReport {
 /// with `options.clearance_margin_m`. Errors only for an unusable scene.
 pub fn check_path(machine: &Machine, req: &PlanRequest) -> Result<CheckReport> {
     let cell = Cell::new(&req.scene)?;
+    let fences = Fences::new(machine, &req.scene)?;
     let geometry = &machine.geometry;
     let knots: Vec<KnotCheck> = match &req.knots {
         Knots::Cartesian(pts) => pts
@@ -87,6 +90,14 @@ pub fn check_path(machine: &Machine, req: &PlanRequest) -> Result<CheckReport> {
         least_clearance_m: None,
         samples: 0,
     };
+    // A reachable knot beyond a fence.
+    for (i, k) in report.knots.iter_mut().enumerate() {
+        if k.problem.is_none()
+            && let Some(q) = k.joints
+        {
+            k.problem = knot_error(&fences, machine, i, &q);
+        }
+    }
     if report.knots.iter().any(|k| k.problem.is_some()) {
         return Ok(report);
     }
@@ -141,7 +152,12 @@ pub fn check_path(machine: &Machine, req: &PlanRequest) -> Result<CheckReport> {
         .check_measured_motion(&machine.chain, &cell, req.options.clearance_margin_m, &measured, &|t| {
             tr.at(t)
         })
-        .map(|hit| collision_error(hit, &knot_times, req.options.clearance_margin_m));
+        .map(|hit| collision_error(hit, &knot_times, req.options.clearance_margin_m))
+        .or_else(|| {
+            fences
+                .check_motion(machine, &samples, &|t| tr.at(t))
+                .map(|c| crossing_error(c, &knot_times))
+        });
     Ok(report)
 }
 
@@ -151,6 +167,45 @@ mod tests {
     use crate::collision::{Obstacle, Scene};
     use crate::planner::PlanOptions;
     use crate::preset::Preset;
+
+    #[test]
+    fn a_knot_beyond_a_fence_and_a_motion_across_one_are_reported_naming_it() {
+        let m = Machine::bundled().unwrap();
+        let p = Preset::open("fenced_cell", None).unwrap();
+        let req = PlanRequest {
+            scene: p.scene.clone(),
+            ..PlanRequest::new(p.knots.clone(), p.payload_kg)
+        };
+        assert!(check_path(&m, &req).unwrap().is_clean());
+        // The ceiling lowered below the last knot's grapple.
+        let mut low = req.clone();
+        low.scene.fences.ceiling_z_m = Some(3.0);
+        let r = check_path(&m, &low).unwrap();
+        let last = r.knots.last().unwrap();
+        assert!(
+            matches!(&last.problem, Some(Error::FenceCrossed { fence, t_s: None, .. }) if fence == "ceiling"),
+            "{last:?}"
+        );
+        // A keep-out between two knots, clear of both.
+        let Knots::Cartesian(k) = &p.knots else { panic!() };
+        let mid: [f64; 3] = std::array::from_fn(|i| 0.5 * (k[4][i] + k[5][i]));
+        let mut boxed = req.clone();
+        boxed.scene.fences.keep_out = vec![crate::fences::KeepOut {
+            name: "scaffold".into(),
+            cuboid: crate::collision::BoxObstacle {
+                center_m: mid,
+                size_m: [0.6; 3],
+                yaw_deg: 0.0,
+            },
+        }];
+        let r = check_path(&m, &boxed).unwrap();
+        assert!(r.knots.iter().all(|k| k.problem.is_none()));
+        assert!(
+            matches!(&r.collision, Some(Error::FenceCrossed { fence, t_s: Some(_), .. }) if fence == "scaffold"),
+            "{:?}",
+            r.collision
+        );
+    }
 
     #[test]
     fn truck_loading_checks_clean_and_a_lowered_place_knot_hits_the_bed() {

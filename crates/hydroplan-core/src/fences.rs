@@ -18,6 +18,12 @@
 //! tolerance of the fence (the ramp alone only approaches it: d' = −(v/b)·d); a command that
 //! moves away from every fence it is near is not scaled. Whether θ̇ approaches is the sign of the
 //! distance's change over a small step along θ̇.
+//!
+//! [`FenceSpec`] (in [`Scene::fences`]) → [`Fences::with_cell`] for teach and teleop, or
+//! [`Fences::new`] for the planner's constraint → queries: [`Fences::jog`] in place of
+//! [`jog`], [`Fences::teleop_spools`] before [`teleop_step`](crate::teleop::teleop_step),
+//! [`Fences::nearest`] for a gauge, [`Fences::breached`] for a score card,
+//! [`Fences::check_motion`] for a plan.
 
 use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::query;
@@ -331,11 +337,23 @@ impl Fences {
             }
         }
         let d = machine.fence_defaults;
+        let (braking_distance_m, stop_tolerance_m) = (
+            f.braking_distance_m.unwrap_or(d.braking_distance_m),
+            f.stop_tolerance_m.unwrap_or(d.stop_tolerance_m),
+        );
+        // Each may come from the machine: only together can they be checked against each other.
+        if !(stop_tolerance_m < braking_distance_m) {
+            return Err(Error::BadScene {
+                msg: format!(
+                    "fences.stop_tolerance_m = {stop_tolerance_m} must be below the braking distance {braking_distance_m} m"
+                ),
+            });
+        }
         Ok(Self {
             walls,
             swing: f.swing_deg.map(|s| s.map(f64::to_radians)),
-            braking_distance_m: f.braking_distance_m.unwrap_or(d.braking_distance_m),
-            stop_tolerance_m: f.stop_tolerance_m.unwrap_or(d.stop_tolerance_m),
+            braking_distance_m,
+            stop_tolerance_m,
         })
     }
 
