@@ -59,6 +59,9 @@ pub struct Cli {
     /// boom up, stick out), e.g. `--mode teleop --levers 1,0,1` to show the stick starved.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     levers: Option<Vec<f64>>,
+    /// The app's trainee records (SQLite) instead of `records.sqlite` in the state folder.
+    #[arg(long, value_name = "FILE")]
+    records: Option<PathBuf>,
     /// Report on stderr why the planner did what it did (each fallback it took): -v for info,
     /// -vv for debug; without it only warnings (headless commands; the app logs through Bevy).
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
@@ -161,7 +164,7 @@ struct CheckArgs {
 /// `replay` arguments.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Script lines (# starts a comment): move K X Y Z (m) · payload KG · append · delete K · select K · undo · redo · plan · wait-plan · frames N.\nThe path is the autosaved one ($HYDROPLAN_STATE_DIR, else ~/.local/state/hydroplan) unless --preset is given; every edit is autosaved there."
+    after_help = "Script lines (# starts a comment): move K X Y Z (m) · payload KG · append · delete K · select K · undo · redo · plan · wait-plan · frames N (1/60 s each) · trainee NAME · mode teleop|teach|mouse · record · levers S B T (held until the next levers line) · wait-stop.\nThe path is the autosaved one ($HYDROPLAN_STATE_DIR, else ~/.local/state/hydroplan) unless --preset is given; every edit is autosaved there."
 )]
 struct ReplayArgs {
     /// The script file.
@@ -169,6 +172,9 @@ struct ReplayArgs {
     /// Start from this preset (a file or a bundled name) instead of the autosaved path.
     #[arg(long)]
     preset: Option<String>,
+    /// Store the runs a `trainee` line signs in for here instead of `records.sqlite` in the state folder.
+    #[arg(long, value_name = "FILE")]
+    records: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -455,7 +461,7 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 "the app window"
             };
-            let _window_options = (cli.preset, cli.at, cli.mode, cli.levers);
+            let _window_options = (cli.preset, cli.at, cli.mode, cli.levers, cli.records);
             bail!(
                 "{asked} needs the `gui` feature, which this hydroplan was built without: build it with that feature (the default), e.g. `cargo install --path .`"
             )
@@ -480,6 +486,7 @@ fn run(cli: Cli) -> Result<()> {
                 levers,
                 machine_dir: files.machine,
                 presets_dir: files.presets,
+                records: cli.records,
             })
         }
         Some(Command::Plan(a)) => plan_cmd(&files, &a),
@@ -496,10 +503,12 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Study(Study::Energy(a))) => crate::energy::study_energy_cmd(&files, &a),
         Some(Command::Records(c)) => crate::records::run_records(c),
         #[cfg(feature = "gui")]
-        Some(Command::Replay(a)) => crate::app::replay::run_replay(a.script, a.preset, files.machine, files.presets),
+        Some(Command::Replay(a)) => {
+            crate::app::replay::run_replay(a.script, a.preset, files.machine, files.presets, a.records)
+        }
         #[cfg(not(feature = "gui"))]
         Some(Command::Replay(a)) => {
-            let _start = a.preset;
+            let _start = (a.preset, a.records);
             bail!(
                 "replay {} runs the app's logic and needs the `gui` feature, which this hydroplan was built without: build it with that feature (the default), e.g. `cargo install --path .`",
                 a.script.display()

@@ -17,6 +17,7 @@ use hydroplan::app::knots::{EditOutcome, PathEdit, PathPreview, TaughtPath};
 use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner, PlannerFn, PlanningTask, WhatIf};
 use hydroplan::app::playback::{MachinePose, Playback, PlaybackCommand};
 use hydroplan::app::routing::{RouteCommand, RouteSearch, RouteStatus, grapple_points};
+use hydroplan::app::simulation::{Simulation, SimulationCommand, SimulationStatus};
 use hydroplan_core::{Knots, Machine, PlanOptions, Preset};
 
 const FRAME: Duration = Duration::from_millis(50);
@@ -897,4 +898,73 @@ fn dragging_an_obstacle_replans_live_refuses_while_it_collides_and_plays_the_fin
         app.world().resource::<TaughtPath>().scene.obstacles[0].center_m(),
         Some(far)
     );
+}
+
+#[test]
+fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
+    let dir = fresh_dir("simulate");
+    let mut app = app(Some(preset_path()), &dir);
+    send(
+        &mut app,
+        PlanCommand::SetOptions(PlanOptions {
+            runs: 1,
+            max_evaluations: 30,
+            ..PlanOptions::default()
+        }),
+    );
+    send(&mut app, PlanCommand::Start);
+    update_until(&mut app, "the plan", Duration::from_secs(300), |a| {
+        a.world().resource::<ActivePlan>().plan.is_some() && !a.world().resource::<Planner>().is_running()
+    });
+    // The frame after the plan arrives shows its energy.
+    app.update();
+    let machine = Machine::bundled().unwrap();
+    let plan = app.world().resource::<ActivePlan>().plan.clone().unwrap();
+    // The plan's energy is shown without the twin, and is the core's figure.
+    let shown = app
+        .world()
+        .resource::<Simulation>()
+        .plan_energy
+        .clone()
+        .expect("the plan's energy");
+    assert_eq!(shown, hydroplan_core::energy::plan_energy(&machine, &plan));
+    assert!(matches!(
+        app.world().resource::<Simulation>().status,
+        SimulationStatus::Off
+    ));
+    send(&mut app, SimulationCommand::SetEnabled(true));
+    update_until(&mut app, "the flight", Duration::from_secs(120), |a| {
+        matches!(
+            a.world().resource::<Simulation>().status,
+            SimulationStatus::Done(_) | SimulationStatus::Failed(_)
+        )
+    });
+    let SimulationStatus::Done(flight) = app.world().resource::<Simulation>().status.clone() else {
+        panic!("the flight failed: {:?}", app.world().resource::<Simulation>().status)
+    };
+    // The same flight the core gives for that plan.
+    let direct = hydroplan_core::twin::fly(&machine, &plan, hydroplan_core::twin::Feedback::None).unwrap();
+    assert_eq!(flight.samples.len(), direct.samples.len());
+    assert_relative_eq!(flight.max_deviation_m, direct.max_deviation_m, max_relative = 1e-12);
+    assert_relative_eq!(flight.motion_time_s, plan.duration(), max_relative = 1e-12);
+    // The ghost's sample at a playback time is the flight's sample at or before it.
+    let t = 0.5 * plan.duration();
+    let s = app.world().resource::<Simulation>().sample_at(t).unwrap();
+    assert!(s.t <= t && t - s.t < 0.011, "{} for {t}", s.t);
+    // Switching the feedback flies again; switching off clears the flight.
+    send(
+        &mut app,
+        SimulationCommand::SetFeedback(hydroplan_core::twin::Feedback::Pi),
+    );
+    update_until(
+        &mut app,
+        "the PI flight",
+        Duration::from_secs(120),
+        |a| matches!(&a.world().resource::<Simulation>().status, SimulationStatus::Done(f) if f.feedback == hydroplan_core::twin::Feedback::Pi),
+    );
+    send(&mut app, SimulationCommand::SetEnabled(false));
+    assert!(matches!(
+        app.world().resource::<Simulation>().status,
+        SimulationStatus::Off
+    ));
 }

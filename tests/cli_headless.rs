@@ -869,3 +869,93 @@ fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
     let err = String::from_utf8(bad.stderr).unwrap();
     assert!(err.contains("--feedback") && err.contains("pd"), "{err}");
 }
+
+/// A scripted teleop run flown headless by `replay` and stored under its trainee: a swing-only
+/// path whose last knot is where full swing for N frames then release comes to rest (N found by
+/// the same drive steps the app takes), so the run arrives; `records list` then has it.
+#[cfg(feature = "gui")]
+#[test]
+fn replay_flies_a_scripted_teleop_run_and_stores_its_score_card() {
+    use hydroplan::app::teleop::{REST_SPEED_RAD_S, substeps};
+    use hydroplan_core::Machine;
+    use hydroplan_core::teleop::{TeleopState, teleop_step};
+    let m = Machine::bundled().unwrap();
+    let chain = m.chain_with_payload(0.0);
+    let frame = 1.0 / 60.0;
+    let q0 = [0.0, 0.1, -1.4];
+    let fly = |levers: [f64; 3], state: TeleopState| {
+        let steps = substeps(frame);
+        let dt = frame / steps as f64;
+        (0..steps).fold(state, |s, _| {
+            teleop_step(&m.hydraulics, &m.kinematics, &chain, &s, levers, dt).state
+        })
+    };
+    // Full swing for 40 frames, then release until at rest: where the run will stop.
+    let mut s = TeleopState { q: q0, qd: [0.0; 3] };
+    for _ in 0..40 {
+        s = fly([1.0, 0.0, 0.0], s);
+    }
+    let mut coast = 0;
+    while s.qd.iter().any(|v| v.abs() >= REST_SPEED_RAD_S) {
+        s = fly([0.0; 3], s);
+        coast += 1;
+        assert!(coast < 2000, "the swing never came to rest");
+    }
+    let (a, b) = (m.forward(&q0), m.forward(&s.q));
+    let dir = tmp("replay_run");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let preset = dir.join("swing.toml");
+    std::fs::write(
+        &preset,
+        format!(
+            "name = \"swing only\"\npayload_kg = 0.0\nknots_xyz_m = [[{}, {}, {}], [{}, {}, {}]]\n",
+            a[0], a[1], a[2], b[0], b[1], b[2]
+        ),
+    )
+    .unwrap();
+    let script = dir.join("run.txt");
+    std::fs::write(
+        &script,
+        "trainee Ada Lovelace\nplan\nwait-plan\nmode teleop\nrecord\nlevers 1 0 0\nframes 39\nlevers 0 0 0\nwait-stop\n",
+    )
+    .unwrap();
+    let records = dir.join("records.sqlite");
+    let out = bin()
+        .env("HYDROPLAN_STATE_DIR", &dir)
+        .arg("replay")
+        .arg(&script)
+        .arg("--preset")
+        .arg(&preset)
+        .arg("--records")
+        .arg(&records)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("arrived in"), "{stdout}");
+    let json = dir.join("runs.json");
+    let list = bin()
+        .args(["records", "list", "--records"])
+        .arg(&records)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(list.status.success(), "{}", String::from_utf8_lossy(&list.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 1, "{v}");
+    assert_eq!(runs[0]["trainee"], "Ada Lovelace");
+    assert_eq!(runs[0]["preset"], "swing only");
+    let ratio = runs[0]["ratio"].as_f64().unwrap();
+    let time = runs[0]["time_s"].as_f64().unwrap();
+    assert!((ratio - time / runs[0]["optimal_time_s"].as_f64().unwrap()).abs() < 1e-9);
+    // The run's time is the 40 driven frames and the coast to rest, within a frame or two.
+    let driven = (40 + coast) as f64 * frame;
+    assert!((time - driven).abs() <= 3.0 * frame, "{time} s against {driven} s");
+}

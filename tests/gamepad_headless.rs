@@ -20,12 +20,14 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use hydroplan::app::LogicPlugin;
 use hydroplan::app::controller::{ControlMode, OperatorInput, STICK_DEADZONE, SetMode, deadzone};
+use hydroplan::app::fences::ActiveFences;
 use hydroplan::app::gauges::Gauges;
 use hydroplan::app::knots::{EditOutcome, PathEdit, TaughtPath};
 use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner};
 use hydroplan::app::playback::{MachinePose, PlaybackCommand};
 use hydroplan::app::teach::{FINE_SPEED_M_S, Teach};
 use hydroplan::app::teleop::{Recording, Teleop, TeleopCommand, substeps};
+use hydroplan::app::trainee::{TraineeCommand, TraineeRecords};
 use hydroplan_core::path::distance;
 use hydroplan_core::planner::evaluate_state;
 use hydroplan_core::teleop::{TeleopState, teleop_step};
@@ -429,6 +431,7 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
     }
     let optimum = app.world().resource::<ActivePlan>().plan.as_ref().unwrap().duration();
     let pad = connect(&mut app);
+    send(&mut app, TraineeCommand::SignIn("Ada".into()));
     send(&mut app, SetMode(ControlMode::Teleop));
     send(&mut app, TeleopCommand::ToggleRecording);
     assert!(matches!(
@@ -458,9 +461,33 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
         );
         app.update();
     }
-    let Recording::Done { operator_s, optimum_s } = app.world().resource::<Teleop>().recording.clone() else {
+    let Recording::Done {
+        operator_s,
+        optimum_s,
+        energy_j,
+        fuel_g,
+    } = app.world().resource::<Teleop>().recording.clone()
+    else {
         unreachable!()
     };
+    // The run's pump work lies between the open centres' stand-by (both pumps at full flow through
+    // the neutral centres) and the pumps' power limit, over the run; its fuel between the
+    // engine's rates at those two powers.
+    let h = &machine.hydraulics;
+    let standby = h.pump.max_flow() * 2.0 * 1.0e6;
+    let (low, high) = (standby * operator_s, h.pump.power() * operator_s);
+    assert!(
+        energy_j > low && energy_j <= high * 1.001,
+        "{energy_j} J outside {low} .. {high}"
+    );
+    let (f_low, f_high) = (
+        machine.engine.fuel_rate_g_per_s(standby) * operator_s,
+        machine.engine.fuel_rate_g_per_s(h.pump.power()) * operator_s,
+    );
+    assert!(
+        fuel_g > f_low && fuel_g <= f_high * 1.001,
+        "{fuel_g} g outside {f_low} .. {f_high}"
+    );
     eprintln!("swing-only run of 0.6 rad: operator {operator_s:.2} s, planned optimum {optimum:.2} s");
     assert_eq!(optimum_s, Some(optimum));
     // The clock ran from the first move to the stop within the tolerance: frames × frame time.
@@ -476,6 +503,91 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
     let end = machine.forward(&app.world().resource::<Teleop>().state.q);
     let target = machine.forward(&q1);
     assert!(distance(&end, &target) <= hydroplan::app::teleop::ARRIVE_TOLERANCE_M);
+    // Its score card: the run's samples from the first drive step after the clock started, so
+    // its time is the operator's less at most two frames, set against the plan's optimum.
+    let card = app.world().resource::<Teleop>().score.clone().expect("a score card");
+    assert!(
+        (card.time_s - operator_s).abs() <= 2.0 * FRAME_S + 1e-9,
+        "{} vs {operator_s}",
+        card.time_s
+    );
+    assert_relative_eq!(card.optimal_time_s, optimum, max_relative = 1e-9);
+    assert_relative_eq!(card.ratio, card.time_s / optimum, max_relative = 1e-12);
+    assert!(card.arrived);
+    assert_eq!(card.lever_reversals[1], 0, "the boom lever never moved");
+    // Stored under the trainee signed in, and read back from the file.
+    app.update();
+    let records = app.world().resource::<TraineeRecords>();
+    assert_eq!(records.stored, 1);
+    let db = hydroplan::records::Records::open(&records.path).unwrap();
+    let runs = db.runs_of("Ada").unwrap();
+    assert_eq!(runs.len(), 1);
+    assert_relative_eq!(runs[0].ratio, card.ratio, max_relative = 1e-12);
+    assert_eq!(records.history.len(), 1);
+}
+
+/// Example 1 under a ceiling 1.5 m above the arm's highest part at the first knot: the fences'
+/// braking distance and stop tolerance are the machine's defaults.
+fn under_a_ceiling(machine: &Machine) -> Preset {
+    let mut p = Preset::open("example1_pick_and_place", None).unwrap();
+    let high = 100.0;
+    p.scene.fences = hydroplan_core::fences::FenceSpec {
+        ceiling_z_m: Some(high),
+        ..Default::default()
+    };
+    let first = machine.solve_knot(&p.knots.xyz(&machine.kinematics)[0], 0).unwrap();
+    let fences = hydroplan_core::fences::Fences::new(machine, &p.scene).unwrap();
+    let top = high - fences.nearest(machine, &first).unwrap().distance_m;
+    p.scene.fences.ceiling_z_m = Some(top + 1.5);
+    p
+}
+
+/// Updates until the drawn pose has stayed put for 20 frames; the frames taken.
+fn until_still(app: &mut App, limit: usize) -> usize {
+    let mut still = 0;
+    let mut last = app.world().resource::<MachinePose>().joints;
+    for frame in 0..limit {
+        app.update();
+        let now = app.world().resource::<MachinePose>().joints;
+        still = if now == last { still + 1 } else { 0 };
+        last = now;
+        if still >= 20 {
+            return frame;
+        }
+    }
+    panic!("the arm never stopped in {limit} frames");
+}
+
+#[test]
+fn a_fence_stops_a_teleop_lever_and_a_jog_within_the_stop_tolerance() {
+    let machine = Machine::bundled().unwrap();
+    let tol = machine.fence_defaults.stop_tolerance_m;
+    for mode in [ControlMode::Teleop, ControlMode::Teach] {
+        let mut app = app("fence");
+        send(&mut app, PathEdit::Load(under_a_ceiling(&machine)));
+        let pad = connect(&mut app);
+        send(&mut app, SetMode(mode));
+        let before = app.world().resource::<ActiveFences>().nearest.clone().expect("a fence");
+        assert_eq!(before.name, "ceiling");
+        assert!(before.distance_m > 1.0, "{before:?}");
+        match mode {
+            // Boom up at full lever.
+            ControlMode::Teleop => send(&mut app, TeleopCommand::SetPanelLevers([0.0, 1.0, 0.0])),
+            // The grapple straight up at full speed.
+            _ => axis(&mut app, pad, GamepadAxis::RightStickY, 1.0),
+        }
+        let frames = until_still(&mut app, 2000);
+        let near = app.world().resource::<ActiveFences>().nearest.clone().unwrap();
+        eprintln!(
+            "{mode:?}: stopped {:.4} m below the {} after {frames} frames",
+            near.distance_m, near.name
+        );
+        assert_eq!(near.name, "ceiling");
+        assert!(
+            near.distance_m >= 0.0 && near.distance_m <= tol + 1e-3,
+            "{near:?}, tolerance {tol}"
+        );
+    }
 }
 
 #[test]

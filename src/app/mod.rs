@@ -28,6 +28,7 @@ pub mod cell;
 mod cell_view;
 pub mod controller;
 pub mod drawing;
+pub mod fences;
 mod frame_time;
 mod frames;
 pub mod gauges;
@@ -41,8 +42,10 @@ pub mod replay;
 pub mod routing;
 mod scene;
 mod screenshot;
+pub mod simulation;
 pub mod teach;
 pub mod teleop;
+pub mod trainee;
 mod ui;
 pub mod units;
 
@@ -63,6 +66,8 @@ pub struct GuiOptions {
     pub machine_dir: Option<PathBuf>,
     /// Folder of extra presets, offered and opened by name before the bundled ones.
     pub presets_dir: Option<PathBuf>,
+    /// The trainee records instead of `records.sqlite` in the state folder.
+    pub records: Option<PathBuf>,
 }
 
 /// The order of one frame: input → edits → planning → playback → gauges → drawing.
@@ -129,6 +134,8 @@ pub struct LogicPlugin {
     pub state_dir: Option<PathBuf>,
     /// Start planning the opened path at once.
     pub plan_at_start: bool,
+    /// The trainee records; `None` = `records.sqlite` in the state folder.
+    pub records: Option<PathBuf>,
 }
 
 impl Plugin for LogicPlugin {
@@ -154,6 +161,7 @@ impl Plugin for LogicPlugin {
         };
         let state_dir = self.state_dir.clone().unwrap_or_else(default_state_dir);
         let autosave = state_dir.join("last_path.toml");
+        let records = self.records.clone().unwrap_or_else(|| state_dir.join("records.sqlite"));
         let (preset, source) = initial_preset(
             self.preset.as_deref(),
             self.presets_dir.as_deref(),
@@ -164,7 +172,8 @@ impl Plugin for LogicPlugin {
         app.insert_resource(MachineRes(Arc::new(machine)))
             .insert_resource(notices)
             .insert_resource(PresetsDir(self.presets_dir.clone()))
-            .insert_resource(knots::Autosave { path: autosave });
+            .insert_resource(knots::Autosave { path: autosave })
+            .insert_resource(trainee::TraineeRecords::new(records));
         knots::insert_path(app, preset);
         app.add_plugins((
             controller::plugin,
@@ -173,9 +182,12 @@ impl Plugin for LogicPlugin {
             knots::plugin,
             planning::plugin,
             routing::plugin,
+            simulation::plugin,
             playback::plugin,
             gauges::plugin,
             cell::plugin,
+            fences::plugin,
+            trainee::plugin,
         ));
         if self.plan_at_start {
             app.world_mut().write_message(planning::PlanCommand::Start);
@@ -252,6 +264,7 @@ pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
         presets_dir: opts.presets_dir.clone(),
         state_dir: None,
         plan_at_start: true,
+        records: opts.records.clone(),
     });
     app.insert_resource(opts.mode);
     app.world_mut()
@@ -259,6 +272,7 @@ pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
     app.add_plugins((
         scene::plugin,
         routing::draw_plugin,
+        simulation::draw_plugin,
         cell_view::plugin,
         camera::plugin,
         input::plugin,

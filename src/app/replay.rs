@@ -4,7 +4,11 @@
 //! is killed mid-edit or mid-plan.
 //!
 //! Script lines (`#` starts a comment): `move K X Y Z` (m, base frame), `payload KG`,
-//! `append`, `delete K`, `select K`, `undo`, `redo`, `plan`, `wait-plan`, `frames N`.
+//! `append`, `delete K`, `select K`, `undo`, `redo`, `plan`, `wait-plan`, `frames N`; and to fly
+//! a scripted teleop run and store it: `trainee NAME` (sign in; the run is stored under them),
+//! `mode teleop|teach|mouse`, `record` (the machine goes to the first knot, as R does),
+//! `levers S B T` (−1 … 1, held until the next `levers` line), `wait-stop` (until the run ends
+//! at the last knot, or the machine stops short of it). Frames are 1/60 s of the app's clock.
 //! Each applied line prints `ok LINE rev REVISION` on standard output.
 
 use std::io::Write;
@@ -14,12 +18,21 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use bevy::prelude::*;
 
+use super::controller::{ControlMode, SetMode};
 use super::knots::{PathEdit, TaughtPath};
 use super::planning::{PlanCommand, PlanStatus, Planner};
+use super::teleop::{REST_SPEED_RAD_S, Recording, Teleop, TeleopCommand};
+use super::trainee::{TraineeCommand, TraineeRecords};
 use super::{LogicPlugin, Notices};
 
 /// The longest `wait-plan` waits for the planner before giving up.
 const PLAN_WAIT_LIMIT: Duration = Duration::from_secs(120);
+/// One frame of the app's clock in a replay (s).
+const FRAME_S: f64 = 1.0 / 60.0;
+/// The most frames `wait-stop` runs (two minutes of the app's clock).
+const STOP_WAIT_FRAMES: usize = 7200;
+/// Frames the machine must stay at rest for `wait-stop` to call a run stopped short.
+const REST_FRAMES: usize = 30;
 
 /// One line of a replay script.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +41,11 @@ enum Step {
     Plan,
     WaitPlan,
     Frames(usize),
+    Trainee(String),
+    Mode(ControlMode),
+    Record,
+    Levers([f64; 3]),
+    WaitStop,
 }
 
 /// Parses a script, naming the line of the first problem.
@@ -112,8 +130,40 @@ fn parse(script: &str) -> Result<Vec<(usize, Step)>> {
                 arity(1)?;
                 Step::Frames(index(1)?)
             }
+            "trainee" => {
+                let name = line["trainee".len()..].trim();
+                if name.is_empty() {
+                    bail!("line {n}: `trainee` needs a name");
+                }
+                Step::Trainee(name.to_string())
+            }
+            "mode" => {
+                arity(1)?;
+                Step::Mode(match words[1] {
+                    "teleop" => ControlMode::Teleop,
+                    "teach" => ControlMode::Teach,
+                    "mouse" => ControlMode::Mouse,
+                    w => bail!("line {n}: `mode {w}`: the modes are teleop, teach and mouse"),
+                })
+            }
+            "record" => {
+                arity(0)?;
+                Step::Record
+            }
+            "levers" => {
+                arity(3)?;
+                let l = [num(1)?, num(2)?, num(3)?];
+                if l.iter().any(|v| v.abs() > 1.0) {
+                    bail!("line {n}: levers run from -1 to 1");
+                }
+                Step::Levers(l)
+            }
+            "wait-stop" => {
+                arity(0)?;
+                Step::WaitStop
+            }
             other => bail!(
-                "line {n}: unknown command `{other}` (move, payload, append, delete, select, undo, redo, plan, wait-plan, frames)"
+                "line {n}: unknown command `{other}` (move, payload, append, delete, select, undo, redo, plan, wait-plan, frames, trainee, mode, record, levers, wait-stop)"
             ),
         };
         steps.push((n, step));
@@ -127,6 +177,7 @@ pub fn run_replay(
     preset: Option<String>,
     machine_dir: Option<PathBuf>,
     presets_dir: Option<PathBuf>,
+    records: Option<PathBuf>,
 ) -> Result<()> {
     crate::load_machine(machine_dir.as_deref())?;
     let text =
@@ -139,7 +190,11 @@ pub fn run_replay(
         presets_dir,
         state_dir: None,
         plan_at_start: false,
+        records,
     });
+    app.insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        FRAME_S,
+    )));
     app.update();
     let mut out = std::io::stdout().lock();
     for n in &app.world().resource::<Notices>().items {
@@ -177,6 +232,26 @@ pub fn run_replay(
                     app.update();
                 }
             }
+            Step::Trainee(name) => {
+                app.world_mut().write_message(TraineeCommand::SignIn(name));
+                app.update();
+                if let Some(e) = &app.world().resource::<TraineeRecords>().error {
+                    bail!("line {line}: {e}");
+                }
+            }
+            Step::Mode(m) => {
+                app.world_mut().write_message(SetMode(m));
+                app.update();
+            }
+            Step::Record => {
+                app.world_mut().write_message(TeleopCommand::ToggleRecording);
+                app.update();
+            }
+            Step::Levers(l) => {
+                app.world_mut().write_message(TeleopCommand::SetPanelLevers(l));
+                app.update();
+            }
+            Step::WaitStop => wait_stop(&mut app, line, &mut out)?,
         }
         let path = app.world().resource::<TaughtPath>();
         writeln!(out, "ok {line} rev {}", path.revision)?;
@@ -191,6 +266,46 @@ pub fn run_replay(
         path.revision
     )?;
     Ok(())
+}
+
+/// Runs frames until the recorded run arrives at the last knot, or the machine has stopped short
+/// of it; prints the run's time and its score card's ratio.
+fn wait_stop(app: &mut App, line: usize, out: &mut impl Write) -> Result<()> {
+    let mut resting = 0;
+    for _ in 0..STOP_WAIT_FRAMES {
+        app.update();
+        let tp = app.world().resource::<Teleop>();
+        match &tp.recording {
+            Recording::Done { operator_s, .. } => {
+                match &tp.score {
+                    Some(c) => writeln!(
+                        out,
+                        "arrived in {operator_s:.3} s: {:.3} × the optimum ({:.3} s), deviation up to {:.3} m",
+                        c.ratio, c.optimal_time_s, c.max_deviation_m
+                    )?,
+                    None => writeln!(
+                        out,
+                        "arrived in {operator_s:.3} s (no current plan to score it against)"
+                    )?,
+                }
+                return Ok(());
+            }
+            Recording::Running { .. } => {
+                let still = tp.state.qd.iter().all(|v| v.abs() < REST_SPEED_RAD_S);
+                resting = if still { resting + 1 } else { 0 };
+                if resting >= REST_FRAMES {
+                    writeln!(out, "stopped short of the last knot")?;
+                    return Ok(());
+                }
+            }
+            Recording::Armed { .. } => {}
+            Recording::Off => bail!("line {line}: `wait-stop` without a run: give `record` first (in `mode teleop`)"),
+        }
+    }
+    bail!(
+        "line {line}: the run neither arrived nor stopped within {:.0} s",
+        STOP_WAIT_FRAMES as f64 * FRAME_S
+    )
 }
 
 #[cfg(test)]
@@ -213,12 +328,29 @@ mod tests {
             )
         );
         assert_eq!(s[4], (7, Step::Frames(3)));
+        let run = parse("trainee Ada Lovelace\nmode teleop\nrecord\nlevers 0 -0.5 1\nframes 30\nwait-stop\n").unwrap();
+        assert_eq!(
+            run.iter().map(|(_, s)| s.clone()).collect::<Vec<_>>(),
+            vec![
+                Step::Trainee("Ada Lovelace".into()),
+                Step::Mode(ControlMode::Teleop),
+                Step::Record,
+                Step::Levers([0.0, -0.5, 1.0]),
+                Step::Frames(30),
+                Step::WaitStop,
+            ]
+        );
         for (bad, needle) in [
             ("move 1 2 3", "line 1"),
             ("jump", "unknown command"),
             ("payload NaN", "finite"),
             ("delete x", "knot index"),
             ("\nundo 3", "line 2"),
+            ("levers 2 0 0", "-1 to 1"),
+            ("levers 0 0", "3 argument"),
+            ("mode fly", "modes are"),
+            ("trainee", "needs a name"),
+            ("wait-stop now", "0 argument"),
         ] {
             let e = format!("{:#}", parse(bad).unwrap_err());
             assert!(e.contains(needle), "{bad:?} gave {e:?}");

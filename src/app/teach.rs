@@ -10,6 +10,7 @@ use hydroplan_core::teleop::jog;
 use hydroplan_core::{JOINT_NAMES, Joints};
 
 use super::controller::{ControlMode, ControllerFrame, ControllerRead, OperatorInput, Press};
+use super::fences::ActiveFences;
 use super::knots::{PathEdit, TaughtPath};
 use super::planning::PlanCommand;
 use super::playback::{MachinePose, PlaybackCommand, PoseSource, start_pose};
@@ -82,6 +83,7 @@ fn teach(
     controller: ControllerFrame,
     machine: Res<MachineRes>,
     path: Res<TaughtPath>,
+    fences: Res<ActiveFences>,
     mut state: ResMut<Teach>,
     mut pose: ResMut<MachinePose>,
     mut edit: MessageWriter<PathEdit>,
@@ -107,7 +109,11 @@ fn teach(
     let dt = time.delta_secs_f64().min(0.25);
     if input.moving() && dt > 0.0 {
         let v = jog_velocity(&input, state.q[0]);
-        let step = jog(&machine.kinematics, &state.q, v, dt, v_max(&machine));
+        // Within the fences: slowed near one, stopped at it.
+        let step = match fences.fences.as_ref() {
+            Some(f) => f.jog(&machine.0, &state.q, v, dt, v_max(&machine)).0,
+            None => jog(&machine.kinematics, &state.q, v, dt, v_max(&machine)),
+        };
         state.q = step.q;
         state.xyz = step.xyz;
         state.blocked = step.blocked;

@@ -10,9 +10,12 @@ use bevy::prelude::*;
 use hydroplan_core::dynamics::Chain;
 use hydroplan_core::hydraulics::Hydraulics;
 use hydroplan_core::path::distance;
+use hydroplan_core::spline::JointState;
 use hydroplan_core::teleop::{TeleopState, TeleopStep, teleop_step};
+use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
 
 use super::controller::{ControlMode, ControllerFrame, ControllerRead, OperatorInput, Press};
+use super::fences::ActiveFences;
 use super::knots::TaughtPath;
 use super::planning::{ActivePlan, Planner};
 use super::playback::{MachinePose, PoseSource, start_pose};
@@ -83,6 +86,10 @@ pub enum Recording {
         start_t: f64,
         /// The last knot (m).
         target: [f64; 3],
+        /// Pump work so far, ∫ (P1 + P2) Q dt of the steady-state circuit at the levers (J).
+        energy_j: f64,
+        /// Fuel so far, from the engine's map at that pump power (g).
+        fuel_g: f64,
     },
     /// The run arrived.
     Done {
@@ -90,6 +97,10 @@ pub enum Recording {
         operator_s: f64,
         /// The planned optimum on the same knots, if the active plan is for this path (s).
         optimum_s: Option<f64>,
+        /// Pump work over the run (J).
+        energy_j: f64,
+        /// Fuel over the run (g).
+        fuel_g: f64,
     },
 }
 
@@ -120,6 +131,13 @@ pub struct Teleop {
     pub panel_levers: [f64; 3],
     /// Operator-versus-optimum run.
     pub recording: Recording,
+    /// The run being recorded (or the last one): one sample per drive step, and its fence
+    /// breaches (entries past a fence).
+    pub run: RecordedRun,
+    /// Whether the arm was past a fence at the last frame (a breach is counted on entry).
+    in_breach: bool,
+    /// The last arrived run's score card against the plan of its path (none without a current plan).
+    pub score: Option<ScoreCard>,
     /// Whether `state` has been taken from the drawn pose since teleop was entered.
     pub started: bool,
 }
@@ -207,6 +225,7 @@ struct DriveContext<'w> {
     path: Res<'w, TaughtPath>,
     active: Res<'w, ActivePlan>,
     planner: Res<'w, Planner>,
+    fences: Res<'w, ActiveFences>,
 }
 
 /// The chain for the payload and the circuit for the cross-over setting last driven with, kept
@@ -231,6 +250,7 @@ fn drive(
         path,
         active,
         planner,
+        fences,
     } = context;
     let DriveCache { chain, circuit } = &mut *cache;
     if *mode != ControlMode::Teleop {
@@ -267,15 +287,37 @@ fn drive(
         return;
     };
     let sticks = teleop.pattern.spools(&input);
-    let spools: [f64; 3] = std::array::from_fn(|j| (sticks[j] + teleop.panel_levers[j]).clamp(-1.0, 1.0));
+    let levers: [f64; 3] = std::array::from_fn(|j| (sticks[j] + teleop.panel_levers[j]).clamp(-1.0, 1.0));
+    // Within the fences: the valves deliver less near one and nothing towards it at it.
+    let spools = match fences.fences.as_ref() {
+        Some(f) => f.teleop_spools(&machine.0, chain, &teleop.state, levers).0,
+        None => levers,
+    };
     let frame = time.delta_secs_f64().min(MAX_FRAME_S);
     let steps = substeps(frame);
     let dt = frame / steps as f64;
     let mut last = None;
     for _ in 0..steps {
+        let before = teleop.state;
         let step = teleop_step(hydraulics, &machine.kinematics, chain, &teleop.state, spools, dt);
         teleop.state = step.state;
         teleop.t += dt;
+        let tp = &mut *teleop;
+        if let Recording::Running { energy_j, fuel_g, .. } = &mut tp.recording {
+            let c = &step.circuit;
+            let power = (c.p1 + c.p2) * c.q_pump;
+            *energy_j += power * dt;
+            *fuel_g += machine.engine.fuel_rate_g_per_s(power) * dt;
+            let state = JointState {
+                pos: step.state.q,
+                vel: step.state.qd,
+                acc: std::array::from_fn(|j| (step.state.qd[j] - before.qd[j]) / dt),
+            };
+            let tip = machine.stability.margin_at(chain, &state);
+            let at = machine.forward(&step.state.q);
+            let sample = RunSample::from_teleop(tp.t, &step, levers, at, tip, hydraulics);
+            tp.run.samples.push(sample);
+        }
         last = Some(step);
     }
     // An empty frame still shows the circuit at these levers.
@@ -289,19 +331,43 @@ fn drive(
     let xyz = machine.forward(&teleop.state.q);
     let t = teleop.t;
     match teleop.recording.clone() {
-        Recording::Armed { target } if spools.iter().any(|s| *s != 0.0) => {
-            teleop.recording = Recording::Running { start_t: t, target }
+        Recording::Armed { target } if levers.iter().any(|s| *s != 0.0) => {
+            teleop.run = RecordedRun::default();
+            teleop.score = None;
+            teleop.recording = Recording::Running {
+                start_t: t,
+                target,
+                energy_j: 0.0,
+                fuel_g: 0.0,
+            }
         }
-        Recording::Running { start_t, target } => {
+        Recording::Running {
+            start_t,
+            target,
+            energy_j,
+            fuel_g,
+        } => {
+            if let Some(f) = fences.fences.as_ref() {
+                let past = !f.breached(&machine.0, &teleop.state.q).is_empty();
+                if past && !teleop.in_breach {
+                    teleop.run.fence_breaches += 1;
+                }
+                teleop.in_breach = past;
+            }
             let d = distance(&xyz, &target);
             let at_rest = teleop.state.qd.iter().all(|v| v.abs() < REST_SPEED_RAD_S);
             if d <= ARRIVE_TOLERANCE_M && at_rest {
                 let operator_s = t - start_t;
-                let optimum_s = active
+                let current = active
                     .plan
                     .as_ref()
-                    .filter(|_| !active.is_stale(&path))
-                    .map(|p| p.duration());
+                    .filter(|_| !active.is_stale(&path) && active.demo.is_none());
+                let optimum_s = current.map(|p| p.duration());
+                teleop.score = current.and_then(|p| {
+                    score(&teleop.run, &Optimum::of_plan(p), &ScoreOptions::default())
+                        .map_err(|e| notices.push(format!("the run could not be scored: {e}")))
+                        .ok()
+                });
                 notices.push(match optimum_s {
                     Some(o) => format!(
                         "arrived in {operator_s:.2} s; the planned optimum is {o:.2} s ({:+.0} %)",
@@ -309,7 +375,12 @@ fn drive(
                     ),
                     None => format!("arrived in {operator_s:.2} s; plan this path to compare with the optimum"),
                 });
-                teleop.recording = Recording::Done { operator_s, optimum_s };
+                teleop.recording = Recording::Done {
+                    operator_s,
+                    optimum_s,
+                    energy_j,
+                    fuel_g,
+                };
             }
         }
         _ => {}

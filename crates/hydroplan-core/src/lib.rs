@@ -8,7 +8,7 @@
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
 //! the time-optimal parameterization along the path, and [`energy`]: the pumps' energy and the
 //! engine's fuel over a motion; plus
-//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths), [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's fluid dynamics, which the thesis leaves out), and [`score`](mod@score): an operator's run scored against the optimum.
+//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`fences`]: the virtual fences teach and teleop stop at and plans keep inside, [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths), [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's fluid dynamics, which the thesis leaves out), and [`score`](mod@score): an operator's run scored against the optimum.
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -33,6 +33,7 @@ pub mod dynamics;
 pub mod energy;
 pub mod error;
 pub mod export;
+pub mod fences;
 pub mod hydraulics;
 pub mod kinematics;
 pub mod machine;
@@ -54,6 +55,7 @@ pub mod twin;
 pub use check::{CheckReport, check_path};
 pub use collision::{Obstacle, Scene};
 pub use error::{Error, Result};
+pub use fences::{CommandScale, FenceDistance, FenceSpec, Fences};
 pub use kinematics::{JOINT_NAMES, Joints};
 pub use machine::{Machine, MachineSources};
 pub use path::Knots;

@@ -175,14 +175,22 @@ pub(super) fn teleop_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
         Recording::Done {
             operator_s,
             optimum_s: Some(o),
+            energy_j,
+            fuel_g,
         } => format!(
-            "Operator {operator_s:.2} s vs optimum {o:.2} s ({:+.0} %)",
-            (operator_s / o - 1.0) * 100.0
+            "Operator {operator_s:.2} s vs optimum {o:.2} s ({:+.0} %); {:.0} kJ, {fuel_g:.1} g",
+            (operator_s / o - 1.0) * 100.0,
+            energy_j / 1e3
         ),
         Recording::Done {
             operator_s,
             optimum_s: None,
-        } => format!("Operator {operator_s:.2} s (plan this path to compare)"),
+            energy_j,
+            fuel_g,
+        } => format!(
+            "Operator {operator_s:.2} s, {:.0} kJ, {fuel_g:.1} g (plan this path to compare)",
+            energy_j / 1e3
+        ),
     };
     ui.horizontal(|ui| {
         let running = matches!(tp.recording, Recording::Armed { .. } | Recording::Running { .. });

@@ -22,6 +22,7 @@ pub(super) fn gauges_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state:
             ui.label(format!("Payload {:.0} kg", g.payload_kg));
         }
     }
+    fence_gauge_ui(ui, view);
     let h = &g.sample.hydraulics;
     pump_gauge_ui(
         ui,
@@ -297,4 +298,30 @@ pub(super) fn clearance_ui(ui: &mut egui::Ui, clearance_m: f64, margin_m: f64) {
         .on_hover_text(
             "least distance from the upper structure, boom, stick or grapple to an obstacle, the ground or the tracks",
         );
+}
+
+/// The nearest virtual fence to the drawn arm and its distance (red past it, amber within the
+/// braking distance).
+fn fence_gauge_ui(ui: &mut egui::Ui, view: &View) {
+    if let Some(e) = &view.fences.error {
+        ui.colored_label(BAD, format!("fences: {e}"));
+    }
+    let Some(near) = &view.fences.nearest else {
+        return;
+    };
+    let braking = view.machine.0.fence_defaults.braking_distance_m;
+    let color = if near.distance_m < 0.0 {
+        BAD
+    } else if near.distance_m < braking {
+        WARN
+    } else {
+        Color32::from_rgb(20, 120, 40)
+    };
+    ui.colored_label(
+        color,
+        format!(
+            "nearest fence: {} {:.2} m from the {}",
+            near.name, near.distance_m, near.link
+        ),
+    );
 }

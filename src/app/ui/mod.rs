@@ -18,6 +18,7 @@ use hydroplan_core::{LambdaMethod, Plan, PlanOptions, Preset, Sample, Trajectory
 
 use super::camera::OrbitCamera;
 use super::controller::{ControlMode, OperatorInput, SetMode};
+use super::fences::ActiveFences;
 use super::frames::bevy_from_base;
 use super::gauges::{GaugeReading, Gauges};
 use super::knots::{Autosave, EditOutcome, PathEdit, PathPreview, RESAMPLE_RANGE, TaughtPath};
@@ -25,8 +26,10 @@ use super::markers::KnotMarker;
 use super::planning::{ActivePlan, LiveCommand, LivePlan, PlanCommand, PlanStatus, Planner, WhatIf};
 use super::playback::{Playback, PlaybackCommand, SPEED_RANGE};
 use super::routing::{RouteCommand, RouteSearch, RouteStatus};
+use super::simulation::{Simulation, SimulationCommand, SimulationStatus};
 use super::teach::Teach;
 use super::teleop::{ARRIVE_TOLERANCE_M, LeverPattern, Recording, Teleop, TeleopCommand};
+use super::trainee::{TraineeCommand, TraineeRecords};
 use super::units::{deg, lpm, mpa};
 use super::{JOINT_COLORS, MachineRes, Notices, PresetsDir};
 
@@ -39,7 +42,9 @@ mod planning_panel;
 mod playback_bar;
 mod plots;
 mod route_panel;
+mod simulation_panel;
 mod top_bar;
+mod trainee_panel;
 use cell_panel::*;
 use controller_panel::*;
 use gauges_panel::*;
@@ -49,7 +54,9 @@ use planning_panel::*;
 use playback_bar::*;
 use plots::*;
 use route_panel::*;
+use simulation_panel::*;
 use top_bar::*;
+use trainee_panel::*;
 
 const JOINTS: [&str; 3] = ["swing", "boom", "stick"];
 const AVAILABLE: Color32 = Color32::from_rgb(20, 20, 20);
@@ -84,6 +91,8 @@ struct UiState {
     styled: bool,
     /// A preset the user picked while the path had unsaved edits: (name, preset), awaiting an answer.
     pending_open: Option<(String, Preset)>,
+    /// The trainee name being typed.
+    trainee_name: String,
 }
 
 impl Default for UiState {
@@ -103,6 +112,7 @@ impl Default for UiState {
             overlay: 0,
             styled: false,
             pending_open: None,
+            trainee_name: String::new(),
         }
     }
 }
@@ -127,6 +137,9 @@ struct View<'w> {
     presets_dir: Res<'w, PresetsDir>,
     live: Res<'w, LivePlan>,
     route: Res<'w, RouteSearch>,
+    sim: Res<'w, Simulation>,
+    records: Res<'w, TraineeRecords>,
+    fences: Res<'w, ActiveFences>,
 }
 
 /// Everything the panels send.
@@ -139,6 +152,8 @@ struct Out<'w> {
     mode: MessageWriter<'w, SetMode>,
     teleop: MessageWriter<'w, TeleopCommand>,
     live: MessageWriter<'w, LiveCommand>,
+    sim: MessageWriter<'w, SimulationCommand>,
+    trainee: MessageWriter<'w, TraineeCommand>,
 }
 
 pub(super) fn plugin(app: &mut App) {
@@ -236,6 +251,8 @@ fn panels(
             egui::ScrollArea::vertical().show(ui, |ui| {
                 controller_panel(ui, &view, &mut out);
                 ui.separator();
+                trainee_panel(ui, &view, &mut out, &mut state);
+                ui.separator();
                 path_panel(ui, &view, &mut out, &mut state, &mut notices);
                 ui.separator();
                 planning_panel(ui, &view, &mut out, &mut state, &mut notices);
@@ -251,6 +268,8 @@ fn panels(
         .show(&mut root, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 gauges_panel(ui, &view, &mut out, &mut state);
+                ui.separator();
+                simulation_panel(ui, &view, &mut out);
                 ui.separator();
                 for n in notices.items.iter().rev().take(3) {
                     ui.label(RichText::new(n).small());

@@ -16,6 +16,7 @@ use crate::collision::ArmGeometry;
 use crate::dynamics::Chain;
 use crate::energy::Engine;
 use crate::error::{Error, IoError, Result, decode_utf8, line_col};
+use crate::fences::FenceDefaults;
 use crate::hydraulics::Hydraulics;
 use crate::kinematics::{Joints, Kinematics};
 use crate::stability::{Stability, StabilityError};
@@ -51,6 +52,8 @@ pub struct Machine {
     pub geometry: ArmGeometry,
     /// The engine driving the pumps: rating and fuel map (`engine.toml`, `energy.rs`).
     pub engine: Engine,
+    /// The fences' braking distance and stop tolerance where a preset gives none (`motion.toml`).
+    pub fence_defaults: FenceDefaults,
 }
 
 /// A machine file that parses but is wrong: the file and what to change.
@@ -238,7 +241,7 @@ impl Machine {
             }
             e => machine_err(&stability_path, e.to_string()),
         })?;
-        let joint_jerk_limit = parse_motion(&src.path(MOTION_FILE), src.text(MOTION_FILE)?)?;
+        let (joint_jerk_limit, fence_defaults) = parse_motion(&src.path(MOTION_FILE), src.text(MOTION_FILE)?)?;
         let engine = parse_engine(&src.path(ENGINE_FILE), src.text(ENGINE_FILE)?, hydraulics.pump.power())?;
         // The collision geometry, built once: every plan and check of this machine uses it.
         let geometry = ArmGeometry::new(&chain, &urdf).map_err(|e| machine_err(&urdf_path, e.to_string()))?;
@@ -252,6 +255,7 @@ impl Machine {
             joint_jerk_limit,
             geometry,
             engine,
+            fence_defaults,
         })
     }
 

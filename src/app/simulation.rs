@@ -1,0 +1,214 @@
+//! The dynamic twin in the app: switched on, the active plan is flown through the core's dynamic
+//! model ([`hydroplan_core::twin::fly`]) on a background thread whenever the plan changes; the
+//! simulated machine is drawn as a ghost beside the planned one at the playback time, and the
+//! panel shows the grapple's deviation, its trace, and the energy and fuel of the plan (the
+//! steady-state estimate, always), of the flight, and of the operator's last recorded run.
+
+use std::panic::AssertUnwindSafe;
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use crossbeam_channel::Receiver;
+use hydroplan_core::energy::{PlanEnergy, plan_energy};
+use hydroplan_core::twin::{Feedback, Flight, FlightSample, fly};
+use hydroplan_core::{Joints, Machine, Plan};
+
+use super::frames::bevy_from_base;
+use super::planning::{ActivePlan, lower_thread_priority};
+use super::playback::{MachinePose, Playback, PoseSource};
+use super::{AppSystems, MachineRes, Notices};
+
+/// What the simulation panel (or a test) asks for.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub enum SimulationCommand {
+    /// Fly every plan shown (true) or stop (false).
+    SetEnabled(bool),
+    /// How the spools are driven.
+    SetFeedback(Feedback),
+}
+
+/// Where the flight of the active plan stands.
+#[derive(Debug, Clone, Default)]
+pub enum SimulationStatus {
+    /// Switched off, or no plan to fly.
+    #[default]
+    Off,
+    /// Flying.
+    Running,
+    /// Flown.
+    Done(Arc<Flight>),
+    /// The solver's reason it could not fly the plan.
+    Failed(String),
+}
+
+/// The dynamic twin's state in the app.
+#[derive(Resource, Default)]
+pub struct Simulation {
+    /// Whether every plan shown is flown.
+    pub enabled: bool,
+    /// How the spools are driven.
+    pub feedback: Feedback,
+    /// The active plan's flight.
+    pub status: SimulationStatus,
+    /// The active plan's steady-state energy and fuel (`plan --json`'s figures).
+    pub plan_energy: Option<PlanEnergy>,
+    /// The plan the energy was computed for.
+    energy_of: Option<Arc<Plan>>,
+    /// The plan flown (or being flown), with its feedback.
+    flown: Option<(Arc<Plan>, Feedback)>,
+    task: Option<Receiver<Result<Flight, String>>>,
+}
+
+impl Simulation {
+    /// The flight's sample at or just before time `t`.
+    pub fn sample_at(&self, t: f64) -> Option<FlightSample> {
+        let SimulationStatus::Done(f) = &self.status else {
+            return None;
+        };
+        let i = f.samples.partition_point(|s| s.t <= t).saturating_sub(1);
+        f.samples.get(i).copied()
+    }
+
+    fn start(&mut self, plan: Arc<Plan>, machine: Arc<Machine>) {
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        let feedback = self.feedback;
+        let flying = plan.clone();
+        let run = move || {
+            lower_thread_priority();
+            let outcome = match std::panic::catch_unwind(AssertUnwindSafe(|| fly(&machine, &flying, feedback))) {
+                Ok(r) => r.map_err(|e| e.to_string()),
+                Err(_) => Err("the simulation stopped on an internal error".to_string()),
+            };
+            let _ = tx.send(outcome);
+        };
+        self.flown = Some((plan, feedback));
+        match std::thread::Builder::new().name("hydroplan-twin".into()).spawn(run) {
+            Ok(_) => {
+                self.status = SimulationStatus::Running;
+                self.task = Some(rx);
+            }
+            Err(e) => self.status = SimulationStatus::Failed(format!("could not start the simulation: {e}")),
+        }
+    }
+}
+
+pub(super) fn plugin(app: &mut App) {
+    app.add_message::<SimulationCommand>()
+        .init_resource::<Simulation>()
+        .add_systems(
+            Update,
+            (handle_commands, follow_plan, poll_flight)
+                .chain()
+                .in_set(AppSystems::Plan),
+        );
+}
+
+fn handle_commands(mut cmds: MessageReader<SimulationCommand>, mut sim: ResMut<Simulation>) {
+    for cmd in cmds.read() {
+        match *cmd {
+            SimulationCommand::SetEnabled(on) => sim.enabled = on,
+            SimulationCommand::SetFeedback(f) => sim.feedback = f,
+        }
+    }
+}
+
+/// A new plan gets its energy at once and, with the twin on, a flight.
+fn follow_plan(mut sim: ResMut<Simulation>, active: Res<ActivePlan>, machine: Res<MachineRes>) {
+    let plan = active.plan.clone().filter(|_| active.demo.is_none());
+    let same = |a: &Option<Arc<Plan>>| match (a, &plan) {
+        (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    };
+    if !same(&sim.energy_of) {
+        sim.plan_energy = plan.as_ref().map(|p| plan_energy(&machine.0, p));
+        sim.energy_of = plan.clone();
+    }
+    let Some(plan) = plan.filter(|_| sim.enabled) else {
+        if sim.flown.is_some() || !matches!(sim.status, SimulationStatus::Off) {
+            sim.flown = None;
+            sim.task = None;
+            sim.status = SimulationStatus::Off;
+        }
+        return;
+    };
+    let wanted = sim.feedback;
+    if sim
+        .flown
+        .as_ref()
+        .is_none_or(|(p, f)| !Arc::ptr_eq(p, &plan) || *f != wanted)
+    {
+        sim.start(plan, machine.0.clone());
+    }
+}
+
+fn poll_flight(mut sim: ResMut<Simulation>, mut notices: ResMut<Notices>) {
+    let Some(outcome) = sim.task.as_ref().and_then(|rx| rx.try_recv().ok()) else {
+        return;
+    };
+    sim.task = None;
+    sim.status = match outcome {
+        Ok(f) => {
+            notices.push(format!(
+                "simulated: the grapple strays up to {:.0} mm ({:.0} mm at the end), {:.0} kJ",
+                f.max_deviation_m * 1e3,
+                f.end_deviation_m * 1e3,
+                f.energy.pump_work_j / 1e3
+            ));
+            SimulationStatus::Done(Arc::new(f))
+        }
+        Err(reason) => {
+            notices.push(format!("simulation failed: {reason}"));
+            SimulationStatus::Failed(reason)
+        }
+    };
+}
+
+/// Draws the simulated machine as a ghost: its links as a translucent line through the joints to
+/// the grapple, and the grapple's deviation as a line to where the plan has it.
+pub(super) fn draw_plugin(app: &mut App) {
+    app.add_systems(Update, draw_ghost.in_set(AppSystems::Draw));
+}
+
+/// The ghost's colour: the simulated machine, translucent.
+const GHOST: Color = Color::srgba(0.95, 0.45, 0.05, 0.75);
+
+fn draw_ghost(
+    mut gizmos: Gizmos,
+    sim: Res<Simulation>,
+    playback: Res<Playback>,
+    pose: Res<MachinePose>,
+    machine: Res<MachineRes>,
+) {
+    if pose.source != PoseSource::Plan {
+        return;
+    }
+    let Some(s) = sim.sample_at(playback.t) else {
+        return;
+    };
+    let points = arm_points(&machine.0, &s.joints);
+    gizmos.linestrip(points.iter().map(|p| bevy_from_base(*p)), GHOST);
+    for p in &points {
+        gizmos.sphere(Isometry3d::from_translation(bevy_from_base(*p)), 0.12, GHOST);
+    }
+    gizmos.line(
+        bevy_from_base(s.xyz),
+        bevy_from_base(s.planned_xyz),
+        Color::srgb(0.85, 0.1, 0.1),
+    );
+}
+
+/// The joints' origins from the swing to the stick, then the grapple (m, base frame).
+fn arm_points(machine: &Machine, q: &Joints) -> Vec<[f64; 3]> {
+    let mut out: Vec<[f64; 3]> = machine
+        .chain
+        .world_from_moving(q)
+        .iter()
+        .map(|pose| {
+            let t = pose.translation.vector;
+            [t.x, t.y, t.z]
+        })
+        .collect();
+    out.push(machine.forward(q));
+    out
+}

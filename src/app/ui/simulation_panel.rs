@@ -1,0 +1,143 @@
+//! The simulation panel: the dynamic twin on or off and its feedback, the grapple's deviation
+//! now (mm) and its trace over the motion, and the energy and fuel of the plan, of the
+//! simulated flight and of the operator's last recorded run.
+
+use hydroplan_core::twin::Feedback;
+
+use super::*;
+
+/// Deviation above which the gauge warns (mm): a grapple this far off misses a truck's bed.
+const DEVIATION_WARN_MM: f64 = 100.0;
+
+pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
+    ui.heading("Simulation");
+    let sim = &*view.sim;
+    let mut on = sim.enabled;
+    if ui
+        .checkbox(&mut on, "Simulate (dynamic twin)")
+        .on_hover_text(
+            "Fly each plan through the machine with its oil compressibility, valve lags, pump \
+             regulator and relief valves (ours: the thesis plans on the steady state); the \
+             simulated arm is drawn orange beside the planned one",
+        )
+        .changed()
+    {
+        out.sim.write(SimulationCommand::SetEnabled(on));
+    }
+    if sim.enabled {
+        ui.horizontal(|ui| {
+            ui.label("Spools:");
+            for (f, name, tip) in [
+                (Feedback::None, "open loop", "the plan's open-loop valve voltages alone"),
+                (
+                    Feedback::Pi,
+                    "PI on the angles",
+                    "plus a PI correction of each spool on its joint's angle",
+                ),
+            ] {
+                if ui
+                    .selectable_label(sim.feedback == f, name)
+                    .on_hover_text(tip)
+                    .clicked()
+                    && sim.feedback != f
+                {
+                    out.sim.write(SimulationCommand::SetFeedback(f));
+                }
+            }
+        });
+    }
+    match &sim.status {
+        SimulationStatus::Off if sim.enabled => {
+            ui.label("Plan the path to fly it.");
+        }
+        SimulationStatus::Off => {}
+        SimulationStatus::Running => {
+            ui.label("flying the plan…");
+        }
+        SimulationStatus::Failed(reason) => {
+            ui.colored_label(BAD, format!("simulation failed: {reason}"));
+        }
+        SimulationStatus::Done(f) => {
+            if let Some(s) = sim.sample_at(view.playback.t) {
+                let mm = s.deviation_m * 1e3;
+                let color = if mm > DEVIATION_WARN_MM {
+                    BAD
+                } else {
+                    Color32::from_rgb(20, 120, 40)
+                };
+                ui.label(
+                    RichText::new(format!("deviation {mm:.0} mm at t = {:.2} s", s.t))
+                        .strong()
+                        .size(16.0)
+                        .color(color),
+                );
+            }
+            ui.label(format!(
+                "max {:.0} mm, rms {:.0} mm, at the end {:.0} mm; highest pressure {}",
+                f.max_deviation_m * 1e3,
+                f.rms_deviation_m * 1e3,
+                f.end_deviation_m * 1e3,
+                mpa(f.max_pressure_pa)
+            ));
+            deviation_trace_ui(ui, f, view.playback.t);
+        }
+    }
+    ui.label(RichText::new("Energy and fuel").strong());
+    egui::Grid::new("energy").num_columns(3).show(ui, |ui| {
+        if let Some(e) = &sim.plan_energy {
+            ui.label("plan (steady state)");
+            ui.label(format!("{:.0} kJ", e.energy_kj));
+            ui.label(format!("{:.1} g", e.fuel_g));
+            ui.end_row();
+        }
+        if let SimulationStatus::Done(f) = &sim.status {
+            ui.label("simulated flight");
+            ui.label(format!("{:.0} kJ", f.energy.pump_work_j / 1e3));
+            ui.label(format!("{:.1} g", sim_fuel_g(view, f)));
+            ui.end_row();
+        }
+        if let Recording::Done {
+            energy_j,
+            fuel_g,
+            operator_s,
+            ..
+        } = &view.teleop.recording
+        {
+            ui.label(format!("operator's run ({operator_s:.1} s)"));
+            ui.label(format!("{:.0} kJ", energy_j / 1e3));
+            ui.label(format!("{fuel_g:.1} g"));
+            ui.end_row();
+        }
+    });
+    if let Some(e) = &sim.plan_energy {
+        ui.label(
+            RichText::new(format!(
+                "{:.0} % of the plan's pump energy goes through the open centres",
+                100.0 * e.share_open_centre()
+            ))
+            .small(),
+        );
+    }
+}
+
+/// Fuel over the flight, from the pumps' power at each sample and the engine's map (g).
+fn sim_fuel_g(view: &View, f: &hydroplan_core::twin::Flight) -> f64 {
+    let power: Vec<(f64, f64)> = f.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
+    view.machine.0.engine.fuel_g(&power)
+}
+
+/// The grapple's deviation over the motion (mm), with the playback time marked.
+fn deviation_trace_ui(ui: &mut egui::Ui, f: &hydroplan_core::twin::Flight, t: f64) {
+    let points: PlotPoints = f.samples.iter().map(|s| [s.t, s.deviation_m * 1e3]).collect();
+    Plot::new("deviation")
+        .height(110.0)
+        .x_axis_label("t (s)")
+        .y_axis_label("deviation (mm)")
+        .allow_scroll(false)
+        .allow_drag(false)
+        .include_y(0.0)
+        .show(ui, |p| {
+            p.line(Line::new("deviation", points).color(Color32::from_rgb(240, 115, 15)));
+            p.vline(VLine::new("now", t).color(Color32::GRAY));
+        });
+}
