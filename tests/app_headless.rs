@@ -925,7 +925,6 @@ fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
         .world()
         .resource::<Simulation>()
         .plan_energy
-        .clone()
         .expect("the plan's energy");
     assert_eq!(shown, hydroplan_core::energy::plan_energy(&machine, &plan));
     assert!(matches!(

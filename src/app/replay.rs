@@ -37,7 +37,7 @@ const REST_FRAMES: usize = 30;
 /// One line of a replay script.
 #[derive(Debug, Clone, PartialEq)]
 enum Step {
-    Edit(PathEdit),
+    Edit(Box<PathEdit>),
     Plan,
     WaitPlan,
     Frames(usize),
@@ -88,35 +88,35 @@ fn parse(script: &str) -> Result<Vec<(usize, Step)>> {
         let step = match words[0] {
             "move" => {
                 arity(4)?;
-                Step::Edit(PathEdit::Move {
+                Step::Edit(Box::new(PathEdit::Move {
                     knot: index(1)?,
                     to: [num(2)?, num(3)?, num(4)?],
                     drag: false,
-                })
+                }))
             }
             "payload" => {
                 arity(1)?;
-                Step::Edit(PathEdit::SetPayload(num(1)?))
+                Step::Edit(Box::new(PathEdit::SetPayload(num(1)?)))
             }
             "append" => {
                 arity(0)?;
-                Step::Edit(PathEdit::Append)
+                Step::Edit(Box::new(PathEdit::Append))
             }
             "delete" => {
                 arity(1)?;
-                Step::Edit(PathEdit::Delete(index(1)?))
+                Step::Edit(Box::new(PathEdit::Delete(index(1)?)))
             }
             "select" => {
                 arity(1)?;
-                Step::Edit(PathEdit::Select(Some(index(1)?)))
+                Step::Edit(Box::new(PathEdit::Select(Some(index(1)?))))
             }
             "undo" => {
                 arity(0)?;
-                Step::Edit(PathEdit::Undo)
+                Step::Edit(Box::new(PathEdit::Undo))
             }
             "redo" => {
                 arity(0)?;
-                Step::Edit(PathEdit::Redo)
+                Step::Edit(Box::new(PathEdit::Redo))
             }
             "plan" => {
                 arity(0)?;
@@ -203,7 +203,7 @@ pub fn run_replay(
     for (line, step) in steps {
         match step {
             Step::Edit(e) => {
-                app.world_mut().write_message(e);
+                app.world_mut().write_message(*e);
                 app.update();
             }
             Step::Plan => {
@@ -320,11 +320,11 @@ mod tests {
             s[0],
             (
                 2,
-                Step::Edit(PathEdit::Move {
+                Step::Edit(Box::new(PathEdit::Move {
                     knot: 1,
                     to: [4.0, 0.5, -3.0],
                     drag: false
-                })
+                }))
             )
         );
         assert_eq!(s[4], (7, Step::Frames(3)));

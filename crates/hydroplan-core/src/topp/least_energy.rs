@@ -35,7 +35,7 @@ use super::oracle::{Limits, PathPoint, SpoolHint, no_hint};
 
 /// The buckets either side of a duration's own that [`EnergyGraph::for_durations`] looks in
 /// when its own holds no path.
-const BUCKET_REACH: usize = 3;
+pub const BUCKET_REACH: usize = 3;
 
 /// One edge of the graph: level `from` at s_i to level `to` at s_{i+1}, its time (s) and pump
 /// energy (J).
