@@ -167,14 +167,27 @@ fn poll_flight(mut sim: ResMut<Simulation>, mut notices: ResMut<Notices>) {
 /// Draws the simulated machine as a ghost: its links as a translucent line through the joints to
 /// the grapple, and the grapple's deviation as a line to where the plan has it.
 pub(super) fn draw_plugin(app: &mut App) {
-    app.add_systems(Update, draw_ghost.in_set(AppSystems::Draw));
+    app.init_gizmo_group::<GhostGizmos>()
+        .add_systems(Startup, configure_ghost)
+        .add_systems(Update, draw_ghost.in_set(AppSystems::Draw));
+}
+
+/// The ghost's lines: wider than the default gizmos and drawn over the machine's meshes, where the
+/// simulated arm runs inside the planned one.
+#[derive(Default, Reflect, GizmoConfigGroup)]
+struct GhostGizmos;
+
+fn configure_ghost(mut store: ResMut<GizmoConfigStore>) {
+    let (config, _) = store.config_mut::<GhostGizmos>();
+    config.line.width = 4.0;
+    config.depth_bias = -1.0;
 }
 
 /// The ghost's colour: the simulated machine, translucent.
 const GHOST: Color = Color::srgba(0.95, 0.45, 0.05, 0.75);
 
 fn draw_ghost(
-    mut gizmos: Gizmos,
+    mut gizmos: Gizmos<GhostGizmos>,
     sim: Res<Simulation>,
     playback: Res<Playback>,
     pose: Res<MachinePose>,

@@ -73,7 +73,7 @@ pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
                 );
             }
             ui.label(format!(
-                "max {:.0} mm, rms {:.0} mm, at the end {:.0} mm; highest pressure {}",
+                "max {:.0} mm, rms {:.0} mm, at the end {:.0} mm; highest pressure {:.1} MPa",
                 f.max_deviation_m * 1e3,
                 f.rms_deviation_m * 1e3,
                 f.end_deviation_m * 1e3,
