@@ -56,7 +56,49 @@ impl Plugin for ScreenshotPlugin {
 }
 
 pub(super) fn plugin_seek(app: &mut App) {
-    app.add_systems(Update, seek_after_plan.in_set(AppSystems::Input));
+    app.add_message::<SaveView>()
+        .add_systems(Update, seek_after_plan.in_set(AppSystems::Input))
+        .add_systems(Update, save_view.in_set(AppSystems::Draw));
+}
+
+/// Save the 3D view (the window's free area, without the panels) as a PNG here.
+#[derive(Message, Debug, Clone, PartialEq)]
+pub struct SaveView(pub PathBuf);
+
+/// Captures the window at the end of the frame and saves the 3D camera's viewport of it.
+fn save_view(
+    mut commands: Commands,
+    mut asks: MessageReader<SaveView>,
+    cameras: Query<&Camera, With<super::camera::OrbitCamera>>,
+) {
+    for SaveView(path) in asks.read() {
+        let rect = cameras
+            .single()
+            .ok()
+            .and_then(|c| c.viewport.as_ref())
+            .map(|v| (v.physical_position, v.physical_size));
+        let path = path.clone();
+        commands.spawn(Screenshot::primary_window()).observe(
+            move |ev: On<ScreenshotCaptured>, mut notices: ResMut<super::Notices>| {
+                let result = ev
+                    .image
+                    .clone()
+                    .try_into_dynamic()
+                    .map_err(|e| e.to_string())
+                    .and_then(|img| {
+                        let img = match rect {
+                            Some((p, s)) => img.crop_imm(p.x, p.y, s.x, s.y),
+                            None => img,
+                        };
+                        img.to_rgb8().save(&path).map_err(|e| e.to_string())
+                    });
+                notices.push(match result {
+                    Ok(()) => format!("saved the 3D view to {}", path.display()),
+                    Err(e) => format!("could not save the 3D view to {}: {e}", path.display()),
+                });
+            },
+        );
+    }
 }
 
 fn seek_after_plan(

@@ -41,6 +41,7 @@ mod path_panel;
 mod planning_panel;
 mod playback_bar;
 mod plots;
+mod presentation;
 mod route_panel;
 mod simulation_panel;
 mod top_bar;
@@ -53,6 +54,7 @@ use path_panel::*;
 use planning_panel::*;
 use playback_bar::*;
 use plots::*;
+use presentation::*;
 use route_panel::*;
 use simulation_panel::*;
 use top_bar::*;
@@ -93,6 +95,12 @@ struct UiState {
     pending_open: Option<(String, Preset)>,
     /// The trainee name being typed.
     trainee_name: String,
+    /// Presentation mode (F11): large type, the 3D view and two plots.
+    presentation: bool,
+    /// The two plots presentation mode shows ([`PRESENTABLE`] indices).
+    presented: [usize; 2],
+    /// The plot the export row writes (`hydroplan_figure`'s kinds).
+    export_plot: usize,
 }
 
 impl Default for UiState {
@@ -113,6 +121,9 @@ impl Default for UiState {
             styled: false,
             pending_open: None,
             trainee_name: String::new(),
+            presentation: false,
+            presented: [1, 2],
+            export_plot: 0,
         }
     }
 }
@@ -154,6 +165,7 @@ struct Out<'w> {
     live: MessageWriter<'w, LiveCommand>,
     sim: MessageWriter<'w, SimulationCommand>,
     trainee: MessageWriter<'w, TraineeCommand>,
+    save_view: MessageWriter<'w, super::screenshot::SaveView>,
 }
 
 pub(super) fn plugin(app: &mut App) {
@@ -184,19 +196,9 @@ fn setup_ui(mut commands: Commands, mut settings: ResMut<EguiGlobalSettings>) {
 
 /// Light theme and larger type, readable on a projector.
 fn style(ctx: &egui::Context) {
-    use egui::{FontFamily, FontId, TextStyle};
     ctx.set_theme(egui::Theme::Light);
-    ctx.all_styles_mut(|s| {
-        s.text_styles = [
-            (TextStyle::Heading, FontId::new(19.0, FontFamily::Proportional)),
-            (TextStyle::Body, FontId::new(14.5, FontFamily::Proportional)),
-            (TextStyle::Button, FontId::new(14.5, FontFamily::Proportional)),
-            (TextStyle::Monospace, FontId::new(13.5, FontFamily::Monospace)),
-            (TextStyle::Small, FontId::new(12.0, FontFamily::Proportional)),
-        ]
-        .into();
-        s.spacing.item_spacing = egui::vec2(6.0, 4.0);
-    });
+    presentation_style(ctx, false);
+    ctx.all_styles_mut(|s| s.spacing.item_spacing = egui::vec2(6.0, 4.0));
 }
 
 /// The 3D view the panels frame: its camera (whose viewport is the free area), the knot spheres
@@ -227,6 +229,10 @@ fn panels(
         state.styled = true;
         state.presets = hydroplan_core::preset::names(view.presets_dir.0.as_deref());
     }
+    if ctx.input(|i| i.key_pressed(egui::Key::F11)) {
+        state.presentation = !state.presentation;
+        presentation_style(&ctx, state.presentation);
+    }
     let mut root = egui::Ui::new(
         ctx.clone(),
         "root".into(),
@@ -234,48 +240,11 @@ fn panels(
             .layer_id(egui::LayerId::background())
             .max_rect(ctx.viewport_rect()),
     );
-    egui::Panel::top("status").show(&mut root, |ui| top_bar_ui(ui, &view, &mut out));
-    egui::Panel::bottom("playback")
-        .resizable(true)
-        .default_size(300.0)
-        .min_size(260.0)
-        .show(&mut root, |ui| {
-            playback_bar(ui, &view, &mut out);
-            ui.separator();
-            plots_ui(ui, &view, &mut state);
-        });
-    egui::Panel::left("path")
-        .resizable(true)
-        .default_size(330.0)
-        .show(&mut root, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                controller_panel(ui, &view, &mut out);
-                ui.separator();
-                trainee_panel(ui, &view, &mut out, &mut state);
-                ui.separator();
-                path_panel(ui, &view, &mut out, &mut state, &mut notices);
-                ui.separator();
-                planning_panel(ui, &view, &mut out, &mut state, &mut notices);
-                ui.separator();
-                route_panel(ui, &view, &mut out);
-                ui.separator();
-                cell_panel(ui, &view, &mut out);
-            });
-        });
-    egui::Panel::right("gauges")
-        .resizable(true)
-        .default_size(350.0)
-        .show(&mut root, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                gauges_panel(ui, &view, &mut out, &mut state);
-                ui.separator();
-                simulation_panel(ui, &view, &mut out);
-                ui.separator();
-                for n in notices.items.iter().rev().take(3) {
-                    ui.label(RichText::new(n).small());
-                }
-            });
-        });
+    if state.presentation {
+        presentation_ui(&mut root, &view, &mut out, &mut state);
+    } else {
+        desk_ui(&mut root, &view, &mut out, &mut state, &mut notices);
+    }
     let free = root.available_rect_before_wrap();
     // The 3D view fills what the panels leave.
     if let (Ok((mut cam, cam_tf)), Ok(win)) = (camera.single_mut(), window.single()) {
@@ -304,4 +273,50 @@ fn panels(
     view_overlay(&ctx, &view, free);
     confirm_open_ui(&ctx, &view, &mut out, &mut state, &mut notices);
     Ok(())
+}
+
+/// The desk layout: status line, playback and plots below, path and planning left, gauges right.
+fn desk_ui(root: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiState, notices: &mut Notices) {
+    egui::Panel::top("status").show(root, |ui| top_bar_ui(ui, view, out));
+    egui::Panel::bottom("playback")
+        .resizable(true)
+        .default_size(300.0)
+        .min_size(260.0)
+        .show(root, |ui| {
+            playback_bar(ui, view, out);
+            ui.separator();
+            plots_ui(ui, view, state);
+        });
+    egui::Panel::left("path")
+        .resizable(true)
+        .default_size(330.0)
+        .show(root, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                controller_panel(ui, view, out);
+                ui.separator();
+                trainee_panel(ui, view, out, state);
+                ui.separator();
+                path_panel(ui, view, out, state, notices);
+                ui.separator();
+                planning_panel(ui, view, out, state, notices);
+                ui.separator();
+                route_panel(ui, view, out);
+                ui.separator();
+                cell_panel(ui, view, out);
+            });
+        });
+    egui::Panel::right("gauges")
+        .resizable(true)
+        .default_size(350.0)
+        .show(root, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                gauges_panel(ui, view, out, state);
+                ui.separator();
+                simulation_panel(ui, view, out);
+                ui.separator();
+                for n in notices.items.iter().rev().take(3) {
+                    ui.label(RichText::new(n).small());
+                }
+            });
+        });
 }

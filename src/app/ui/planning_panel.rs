@@ -71,6 +71,47 @@ pub(super) fn planning_panel(
             notices.push(export_json(p, &state.export));
         }
     });
+    ui.horizontal(|ui| {
+        use crate::figure::PlotKind;
+        let plan = view.active.plan.clone();
+        egui::ComboBox::from_id_salt("export plot")
+            .selected_text(PlotKind::ALL[state.export_plot].name())
+            .show_ui(ui, |ui| {
+                for (i, k) in PlotKind::ALL.iter().enumerate() {
+                    ui.selectable_value(&mut state.export_plot, i, k.name());
+                }
+            });
+        for ext in ["png", "svg"] {
+            if ui
+                .add_enabled(plan.is_some(), egui::Button::new(ext.to_uppercase()))
+                .on_hover_text(format!(
+                    "Writes <name>_<plot>.{ext}: the plot as `hydroplan figure` draws it, at the playback time"
+                ))
+                .clicked()
+                && let Some(p) = &plan
+            {
+                let kind = PlotKind::ALL[state.export_plot];
+                let file = PathBuf::from(format!("{}_{}.{ext}", state.export, kind.name()));
+                let name = view.path.name.clone().unwrap_or_else(|| "taught path".into());
+                let at = (kind == PlotKind::Gauges).then_some(view.playback.t);
+                notices.push(match crate::figure::draw(kind, p, &view.machine.0, &name, at, &file) {
+                    Ok(_) => format!("exported {}", file.display()),
+                    Err(e) => format!("could not export {}: {e}", file.display()),
+                });
+            }
+        }
+        if ui
+            .button("3D view PNG")
+            .on_hover_text("Writes <name>_view.png: the 3D view as it is now")
+            .clicked()
+        {
+            out.save_view
+                .write(super::super::screenshot::SaveView(PathBuf::from(format!(
+                    "{}_view.png",
+                    state.export
+                ))));
+        }
+    });
 }
 
 pub(super) fn export_csv(plan: &Plan, stem: &str) -> String {
