@@ -12,6 +12,7 @@ use approx::assert_relative_eq;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use hydroplan::app::LogicPlugin;
+use hydroplan::app::comparison::{CompareCommand, CompareWith, Comparison, Other};
 use hydroplan::app::gauges::Gauges;
 use hydroplan::app::knots::{EditOutcome, PathEdit, PathPreview, TaughtPath};
 use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner, PlannerFn, PlanningTask, WhatIf};
@@ -966,4 +967,45 @@ fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
         app.world().resource::<Simulation>().status,
         SimulationStatus::Off
     ));
+}
+
+#[test]
+fn a_comparison_plans_the_path_at_another_payload_and_plays_in_sync() {
+    let dir = fresh_dir("compare");
+    let mut app = app(Some(preset_path()), &dir);
+    send(
+        &mut app,
+        PlanCommand::SetOptions(PlanOptions {
+            runs: 1,
+            max_evaluations: 30,
+            ..PlanOptions::default()
+        }),
+    );
+    // No run recorded yet: the operator's comparison says so.
+    send(&mut app, CompareCommand::Start(CompareWith::OperatorRun));
+    let c = app.world().resource::<Comparison>();
+    assert!(c.other.is_none() && c.error.as_deref() == Some("record a teleop run first"));
+    send(&mut app, CompareCommand::Start(CompareWith::Payload(5000.0)));
+    update_until(&mut app, "the comparison", Duration::from_secs(300), |a| {
+        let c = a.world().resource::<Comparison>();
+        c.other.is_some() || c.error.is_some()
+    });
+    let c = app.world().resource::<Comparison>();
+    let Some(Other::Plan(other)) = &c.other else {
+        panic!("no comparison plan: {:?}", c.error)
+    };
+    assert_eq!(other.payload_kg, 5000.0);
+    assert_eq!(c.label, "5000 kg");
+    // In sync: the ghost's joints at a time are the other plan's, held at its end.
+    let other = other.clone();
+    let o = c.other.clone().unwrap();
+    for t in [0.0, 1.0, 0.5 * other.duration(), other.duration() + 3.0] {
+        let q = o.joints_at(t).unwrap();
+        let want = other.at(t.min(other.duration())).pos;
+        for j in 0..3 {
+            assert_relative_eq!(q[j], want[j], epsilon = 1e-12);
+        }
+    }
+    send(&mut app, CompareCommand::Clear);
+    assert!(app.world().resource::<Comparison>().other.is_none());
 }

@@ -26,6 +26,7 @@ use crate::load_machine;
 mod camera;
 pub mod cell;
 mod cell_view;
+pub mod comparison;
 pub mod controller;
 pub mod drawing;
 pub mod fences;
@@ -183,6 +184,7 @@ impl Plugin for LogicPlugin {
             planning::plugin,
             routing::plugin,
             simulation::plugin,
+            comparison::plugin,
             playback::plugin,
             gauges::plugin,
             cell::plugin,
@@ -273,6 +275,7 @@ pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
         scene::plugin,
         routing::draw_plugin,
         simulation::draw_plugin,
+        comparison::draw_plugin,
         cell_view::plugin,
         camera::plugin,
         input::plugin,

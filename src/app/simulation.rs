@@ -212,7 +212,7 @@ fn draw_ghost(
 }
 
 /// The joints' origins from the swing to the stick, then the grapple (m, base frame).
-fn arm_points(machine: &Machine, q: &Joints) -> Vec<[f64; 3]> {
+pub(super) fn arm_points(machine: &Machine, q: &Joints) -> Vec<[f64; 3]> {
     let mut out: Vec<[f64; 3]> = machine
         .chain
         .world_from_moving(q)

@@ -17,6 +17,7 @@ use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine}
 use hydroplan_core::{LambdaMethod, Plan, PlanOptions, Preset, Sample, Trajectory, export};
 
 use super::camera::OrbitCamera;
+use super::comparison::{CompareCommand, CompareWith, Comparison};
 use super::controller::{ControlMode, OperatorInput, SetMode};
 use super::fences::ActiveFences;
 use super::frames::bevy_from_base;
@@ -34,6 +35,7 @@ use super::units::{deg, lpm, mpa};
 use super::{JOINT_COLORS, MachineRes, Notices, PresetsDir};
 
 mod cell_panel;
+mod compare_panel;
 mod controller_panel;
 mod gauges_panel;
 mod overlay;
@@ -47,6 +49,7 @@ mod simulation_panel;
 mod top_bar;
 mod trainee_panel;
 use cell_panel::*;
+use compare_panel::*;
 use controller_panel::*;
 use gauges_panel::*;
 use overlay::*;
@@ -151,6 +154,7 @@ struct View<'w> {
     sim: Res<'w, Simulation>,
     records: Res<'w, TraineeRecords>,
     fences: Res<'w, ActiveFences>,
+    comparison: Res<'w, Comparison>,
 }
 
 /// Everything the panels send.
@@ -166,6 +170,7 @@ struct Out<'w> {
     sim: MessageWriter<'w, SimulationCommand>,
     trainee: MessageWriter<'w, TraineeCommand>,
     save_view: MessageWriter<'w, super::screenshot::SaveView>,
+    compare: MessageWriter<'w, CompareCommand>,
 }
 
 pub(super) fn plugin(app: &mut App) {
@@ -301,6 +306,8 @@ fn desk_ui(root: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiState,
                 planning_panel(ui, view, out, state, notices);
                 ui.separator();
                 route_panel(ui, view, out);
+                ui.separator();
+                compare_panel(ui, view, out);
                 ui.separator();
                 cell_panel(ui, view, out);
             });

@@ -43,11 +43,13 @@ pub(super) fn plots_ui(ui: &mut egui::Ui, view: &View, state: &mut UiState) {
             ui.horizontal(|ui| {
                 ui.selectable_value(&mut state.overlay, 0, "timings");
                 ui.selectable_value(&mut state.overlay, 1, "payload vs none");
+                ui.selectable_value(&mut state.overlay, 2, "comparison");
             });
             ui.set_width(w);
             match state.overlay {
                 0 => scaling_overlay_ui(ui, view, t, h),
-                _ => payload_overlay_ui(ui, view, t, h),
+                1 => payload_overlay_ui(ui, view, t, h),
+                _ => comparison_overlay_ui(ui, view, t, h),
             }
         });
     });
