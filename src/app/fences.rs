@@ -61,3 +61,39 @@ fn nearest(mut active: ResMut<ActiveFences>, pose: Res<MachinePose>, machine: Re
         active.nearest = near;
     }
 }
+
+/// Draws the fences in the 3D view: the ceiling and the virtual floor as a square of lines
+/// around the machine, each keep-out as a wire box (red, translucent).
+pub(super) fn draw_plugin(app: &mut App) {
+    app.add_systems(Update, draw_fences.in_set(AppSystems::Draw));
+}
+
+/// Half the side of the square drawn for a ceiling or floor (m): the arm's reach and more.
+const PLANE_HALF_SIDE_M: f64 = 12.0;
+/// Lines per side of that square.
+const PLANE_LINES: usize = 9;
+
+fn draw_fences(mut gizmos: Gizmos, path: Res<TaughtPath>) {
+    use super::frames::{bevy_from_base, bevy_from_base_rotation};
+    let color = Color::srgba(0.9, 0.15, 0.1, 0.45);
+    let f = &path.scene.fences;
+    for z in [f.ceiling_z_m, f.floor_z_m].into_iter().flatten() {
+        let h = PLANE_HALF_SIDE_M;
+        for i in 0..PLANE_LINES {
+            let u = -h + 2.0 * h * i as f64 / (PLANE_LINES - 1) as f64;
+            gizmos.line(bevy_from_base([u, -h, z]), bevy_from_base([u, h, z]), color);
+            gizmos.line(bevy_from_base([-h, u, z]), bevy_from_base([h, u, z]), color);
+        }
+    }
+    for k in &f.keep_out {
+        let b = &k.cuboid;
+        let rotation = bevy_from_base_rotation() * Quat::from_rotation_z(b.yaw_deg.to_radians() as f32);
+        let size = Vec3::new(b.size_m[0] as f32, b.size_m[1] as f32, b.size_m[2] as f32);
+        gizmos.cube(
+            Transform::from_translation(bevy_from_base(b.center_m))
+                .with_rotation(rotation)
+                .with_scale(size),
+            color,
+        );
+    }
+}

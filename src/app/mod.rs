@@ -276,6 +276,7 @@ pub fn run_gui(opts: GuiOptions) -> anyhow::Result<()> {
         routing::draw_plugin,
         simulation::draw_plugin,
         comparison::draw_plugin,
+        fences::draw_plugin,
         cell_view::plugin,
         camera::plugin,
         input::plugin,

@@ -138,6 +138,10 @@ pub struct Teleop {
     in_breach: bool,
     /// The last arrived run's score card against the plan of its path (none without a current plan).
     pub score: Option<ScoreCard>,
+    /// The levers as the operator holds them (swing, boom, stick; −1 … 1), before the fences.
+    pub levers: [f64; 3],
+    /// The fence that scales the levers down now, if any.
+    pub fence: Option<String>,
     /// Whether `state` has been taken from the drawn pose since teleop was entered.
     pub started: bool,
 }
@@ -289,10 +293,15 @@ fn drive(
     let sticks = teleop.pattern.spools(&input);
     let levers: [f64; 3] = std::array::from_fn(|j| (sticks[j] + teleop.panel_levers[j]).clamp(-1.0, 1.0));
     // Within the fences: the valves deliver less near one and nothing towards it at it.
-    let spools = match fences.fences.as_ref() {
-        Some(f) => f.teleop_spools(&machine.0, chain, &teleop.state, levers).0,
-        None => levers,
+    let (spools, fence) = match fences.fences.as_ref() {
+        Some(f) => {
+            let (s, scale) = f.teleop_spools(&machine.0, chain, &teleop.state, levers);
+            (s, scale.fence.filter(|_| scale.factor < 1.0))
+        }
+        None => (levers, None),
     };
+    teleop.levers = levers;
+    teleop.fence = fence;
     let frame = time.delta_secs_f64().min(MAX_FRAME_S);
     let steps = substeps(frame);
     let dt = frame / steps as f64;

@@ -148,7 +148,10 @@ pub(super) fn teleop_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
                     .on_hover_text("the share of its lever's own speed the joint gets: below full, the pumps or the swing's priority hold it back");
                 // The figures beside the bar, not on it, where a short fill would hide them.
                 let lever = step.spools[j] * 100.0;
-                let text = if neutral {
+                let held = tp.levers[j] != 0.0 && neutral;
+                let text = if let (true, Some(f)) = (held, &tp.fence) {
+                    format!("lever {:+.0} %: held at the fence '{f}'", tp.levers[j] * 100.0)
+                } else if neutral {
                     "lever neutral".to_string()
                 } else if still {
                     format!("lever {lever:+.0} %: moves nothing")

@@ -104,6 +104,8 @@ struct UiState {
     presented: [usize; 2],
     /// The plot the export row writes (`hydroplan_figure`'s kinds).
     export_plot: usize,
+    /// What the last score-card export did.
+    trainee_note: Option<String>,
 }
 
 impl Default for UiState {
@@ -127,6 +129,7 @@ impl Default for UiState {
             presentation: false,
             presented: [1, 2],
             export_plot: 0,
+            trainee_note: None,
         }
     }
 }

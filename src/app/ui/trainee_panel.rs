@@ -35,8 +35,19 @@ pub(super) fn trainee_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state
     if let Some(e) = &r.error {
         ui.colored_label(BAD, e);
     }
-    if let Some(card) = &view.teleop.score {
+    // The run just recorded, else the trainee's last stored one.
+    if let Some(card) = view.teleop.score.as_ref().or(r.last.as_ref().map(|l| &l.score)) {
         score_card_ui(ui, card);
+        if ui
+            .button("Export score card")
+            .on_hover_text(format!("Writes {0}.json and {0}.csv", state.export))
+            .clicked()
+        {
+            out_score(card, &state.export, &mut state.trainee_note);
+        }
+        if let Some(note) = &state.trainee_note {
+            ui.label(RichText::new(note).small());
+        }
     }
     if r.trainee.is_some() {
         history_ui(ui, r);
@@ -59,7 +70,7 @@ fn score_card_ui(ui: &mut egui::Ui, c: &hydroplan_core::ScoreCard) {
         ui.label("optimum");
         ui.end_row();
         for s in &c.segments {
-            ui.label(format!("{} → {}", s.from_knot, s.to_knot));
+            ui.label(format!("{} to {}", s.from_knot, s.to_knot));
             ui.label(s.time_s.map_or("not reached".to_string(), |t| format!("{t:.2} s")));
             ui.label(format!("{:.2} s", s.optimal_time_s));
             ui.end_row();
@@ -114,4 +125,15 @@ fn history_ui(ui: &mut egui::Ui, r: &TraineeRecords) {
             ));
         }
     }
+}
+
+/// Writes the score card as `<stem>_score.json` and `<stem>_score.csv`; what happened, for the panel.
+fn out_score(card: &hydroplan_core::ScoreCard, stem: &str, note: &mut Option<String>) {
+    let json = PathBuf::from(format!("{stem}_score.json"));
+    let csv = PathBuf::from(format!("{stem}_score.csv"));
+    let result = std::fs::write(&json, card.to_json()).and_then(|()| std::fs::write(&csv, card.to_csv()));
+    *note = Some(match result {
+        Ok(()) => format!("wrote {} and {}", json.display(), csv.display()),
+        Err(e) => format!("could not write the score card: {e}"),
+    });
 }
