@@ -51,9 +51,24 @@ pub(super) fn compare_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
 /// Joint angles of the active plan (solid) and the comparison (dashed), in sync from their starts.
 pub(super) fn comparison_overlay_ui(ui: &mut egui::Ui, view: &View, t: f64, height: f32) {
     let c = &*view.comparison;
+    let shown = "shown".to_string();
+    let other = if c.label.is_empty() {
+        "none yet".to_string()
+    } else {
+        c.label.clone()
+    };
+    let used = key_ui(
+        ui,
+        &[
+            (JOINTS[0], joint_color(0), false),
+            (JOINTS[1], joint_color(1), false),
+            (JOINTS[2], joint_color(2), false),
+            (shown.as_str(), Color32::DARK_GRAY, false),
+            (other.as_str(), Color32::DARK_GRAY, true),
+        ],
+    );
     Plot::new("comparison")
-        .height(height)
-        .legend(legend())
+        .height((height - used).max(80.0))
         .x_axis_label("t (s)")
         .y_axis_label("deg")
         .allow_scroll(false)
