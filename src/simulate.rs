@@ -51,6 +51,12 @@ pub const CSV_COLUMNS: &[&str] = &[
     "swing_spool",
     "boom_spool",
     "stick_spool",
+    "swing_a_mpa",
+    "swing_b_mpa",
+    "boom_cap_mpa",
+    "boom_rod_mpa",
+    "stick_cap_mpa",
+    "stick_rod_mpa",
 ];
 
 /// Writes the flight's samples as CSV ([`CSV_COLUMNS`]).
@@ -78,6 +84,12 @@ pub fn write_csv(flight: &Flight, mut w: impl Write) -> std::io::Result<()> {
             s.spools[0],
             s.spools[1],
             s.spools[2],
+            s.chambers[0] / 1e6,
+            s.chambers[1] / 1e6,
+            s.chambers[2] / 1e6,
+            s.chambers[3] / 1e6,
+            s.chambers[4] / 1e6,
+            s.chambers[5] / 1e6,
         ];
         let text: Vec<String> = row.iter().map(|v| format!("{v:.6}")).collect();
         writeln!(w, "{}", text.join(","))?;

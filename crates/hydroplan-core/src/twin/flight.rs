@@ -67,6 +67,9 @@ pub struct FlightSample {
     pub pump_power_w: f64,
     /// Highest pressure of any node: pump lines, passages, actuator ports (Pa).
     pub max_pressure: f64,
+    /// Actuator port pressures (Pa): swing A (drives the swing left), swing B, boom cap, boom
+    /// rod, stick cap, stick rod.
+    pub chambers: [f64; 6],
     /// Simulated spools, signed (swing, boom, stick).
     pub spools: [f64; 3],
 }
@@ -260,6 +263,7 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
             relief_flow: aux.relief_flow,
             pump_power_w: aux.pump_power,
             max_pressure: pressures.iter().fold(f64::NEG_INFINITY, |m, p| m.max(*p)),
+            chambers: std::array::from_fn(|c| pressures[ix::PRESSURES - 6 + c]),
             spools: std::array::from_fn(|j| y[ix::SPOOL + j]),
         });
     }

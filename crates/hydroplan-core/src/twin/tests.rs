@@ -169,3 +169,20 @@ fn the_pump_energy_agrees_with_the_steady_state_estimate() {
         assert_relative_eq!(twin, steady, max_relative = 0.02);
     }
 }
+
+#[test]
+fn with_cross_overs_the_twin_flies_the_plan_and_keeps_its_energy_account() {
+    // The cross-over circuit: two more passages and two more spools, driven by the plan's own
+    // cross-over spools; the same balance must hold and the holding start must not move.
+    let m = Machine::bundled().unwrap().with_crossover(true);
+    let plan = short_plan(&m, 2.0, 1000.0);
+    assert!(plan.samples().iter().all(|s| s.hydraulics.k >= 1.0 - 1e-9));
+    let f = fly(&m, &plan, Feedback::None).unwrap();
+    let e = f.energy;
+    assert!(e.residual_j().abs() <= 1e-4 * e.pump_work_j, "{e:?}");
+    let first = f.samples[0];
+    assert_eq!(first.deviation_m, 0.0);
+    // The ports hold the load at the start: some side above tank pressure on the boom.
+    assert!(first.chambers[2].max(first.chambers[3]) > m.hydraulics.p_tank);
+    assert!(f.max_over_relief_pa <= m.hydraulics.dynamics.relief_override);
+}
