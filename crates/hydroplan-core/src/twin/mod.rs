@@ -17,9 +17,9 @@
 //!
 //! Still left out: leakage, the chambers' volume change over a stroke in C, hose and line
 //! pressure drops, the engine's speed droop, the cylinders' end cushions, the valves' flow
-//! forces. The stiff system (oil columns of ~15 Hz beside the laminar orifices' fast poles) is
-//! integrated by diffsol's BDF with a dense nalgebra LU, its Jacobian by forward differences of
-//! the right-hand side.
+//! forces. The stiff system (the oil columns' springs against the links' inertia, beside the
+//! laminar orifices' fast poles) is integrated by diffsol's BDF with a dense nalgebra LU, its
+//! Jacobian by forward differences of the right-hand side.
 
 mod flight;
 mod model;
