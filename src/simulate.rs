@@ -6,7 +6,6 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use hydroplan_core::Machine;
 use hydroplan_core::twin::{Feedback, Flight, fly};
 
 use crate::cli::{Files, PlanArgs, planned};
@@ -97,13 +96,6 @@ pub fn write_csv(flight: &Flight, mut w: impl Write) -> std::io::Result<()> {
     w.flush()
 }
 
-/// Fuel the engine burns over the flight (g), from the pumps' power at each sample and the
-/// engine's fuel map.
-pub fn fuel_g(machine: &Machine, flight: &Flight) -> f64 {
-    let power: Vec<(f64, f64)> = flight.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
-    machine.engine.fuel_g(&power)
-}
-
 /// The flight's summary as JSON: the contract keys first, then the energy account.
 pub fn to_json(flight: &Flight, fuel_g: f64, wall_ms: f64) -> serde_json::Value {
     let e = &flight.energy;
@@ -163,7 +155,7 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
             0.0
         }
     };
-    let fuel = fuel_g(&machine, &flight);
+    let fuel = flight.fuel_g(&machine.engine);
     println!("  pump energy:        {:.1} kJ, fuel {fuel:.1} g", e.pump_work_j / 1e3);
     println!(
         "    lost in metering {:.1} kJ ({:.0} %), open centres {:.1} kJ ({:.0} %), relief {:.1} kJ ({:.0} %), return line {:.1} kJ ({:.0} %), damping {:.1} kJ ({:.0} %), make-up {:.2} kJ",

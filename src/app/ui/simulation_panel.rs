@@ -93,7 +93,7 @@ pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
         if let SimulationStatus::Done(f) = &sim.status {
             ui.label("simulated flight");
             ui.label(format!("{:.0} kJ", f.energy.pump_work_j / 1e3));
-            ui.label(format!("{:.1} g", sim_fuel_g(view, f)));
+            ui.label(format!("{:.1} g", f.fuel_g(&view.machine.0.engine)));
             ui.end_row();
         }
         if let Recording::Done {
@@ -118,12 +118,6 @@ pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
             .small(),
         );
     }
-}
-
-/// Fuel over the flight, from the pumps' power at each sample and the engine's map (g).
-fn sim_fuel_g(view: &View, f: &hydroplan_core::twin::Flight) -> f64 {
-    let power: Vec<(f64, f64)> = f.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
-    view.machine.0.engine.fuel_g(&power)
 }
 
 /// The grapple's deviation over the motion (mm), with the playback time marked.

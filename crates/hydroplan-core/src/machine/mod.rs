@@ -277,6 +277,15 @@ impl Machine {
         }
     }
 
+    /// This machine as a request's cross-over option asks: itself when the option is unset or
+    /// agrees with the file, else [`Machine::with_crossover`].
+    pub fn for_crossover(&self, crossover: Option<bool>) -> std::borrow::Cow<'_, Machine> {
+        match crossover {
+            Some(on) if on != self.hydraulics.crossover_on() => std::borrow::Cow::Owned(self.with_crossover(on)),
+            _ => std::borrow::Cow::Borrowed(self),
+        }
+    }
+
     /// The chain carrying `payload_kg` at the end-effector.
     pub fn chain_with_payload(&self, payload_kg: f64) -> Chain {
         self.chain

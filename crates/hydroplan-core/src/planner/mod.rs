@@ -98,14 +98,7 @@ fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Prog
         _ => None,
     };
     let started = Instant::now();
-    let overridden;
-    let machine = match req.options.crossover {
-        Some(on) if on != machine.hydraulics.crossover_on() => {
-            overridden = machine.with_crossover(on);
-            &overridden
-        }
-        _ => machine,
-    };
+    let machine = &*machine.for_crossover(req.options.crossover);
     let path = validate(machine, req)?;
     let opts = req.options;
     let cell = Cell::new(&req.scene)?;

@@ -165,14 +165,7 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
             reason: "give 0 s or more",
         });
     }
-    let overridden;
-    let machine = match req.plan.options.crossover {
-        Some(on) if on != machine.hydraulics.crossover_on() => {
-            overridden = machine.with_crossover(on);
-            &overridden
-        }
-        _ => machine,
-    };
+    let machine = &*machine.for_crossover(req.plan.options.crossover);
     let base = PlanRequest {
         intervals: Intervals::Search,
         knot_tolerance_m: Vec::new(),

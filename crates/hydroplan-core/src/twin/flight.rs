@@ -195,14 +195,7 @@ pub(super) fn initial_state(machine: &Machine, model: &Model, first: &Sample) ->
 /// Flies `plan` through the dynamic model (with the cross-overs as the plan was made), its
 /// spools driven by the plan's open-loop voltages, with `feedback`.
 pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight> {
-    let overridden;
-    let machine = match plan.options.crossover {
-        Some(on) if on != machine.hydraulics.crossover_on() => {
-            overridden = machine.with_crossover(on);
-            &overridden
-        }
-        _ => machine,
-    };
+    let machine = &*machine.for_crossover(plan.options.crossover);
     let h = &machine.hydraulics;
     let chain = machine.chain_with_payload(plan.payload_kg.max(0.0));
     let duration = plan.duration();
@@ -358,6 +351,15 @@ pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Resu
         .chain((0..t_out.len() - 1).map(|c| std::array::from_fn(|i| ys[(i, c)])))
         .collect();
     Ok((columns, steps))
+}
+
+impl Flight {
+    /// Fuel the engine burns over the flight (g): the pumps' power at each sample through the
+    /// engine's fuel map.
+    pub fn fuel_g(&self, engine: &crate::energy::Engine) -> f64 {
+        let power: Vec<(f64, f64)> = self.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
+        engine.fuel_g(&power)
+    }
 }
 
 /// Euclidean distance between two points (m).
