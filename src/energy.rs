@@ -1,11 +1,11 @@
 //! `hydroplan study energy`: the time–fuel study of a plan's motion (the core's
-//! `planner::energy_study`), printed as a table on stdout, progress on stderr.
+//! `energy::study`), printed as a table on stdout, progress on stderr.
 
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use hydroplan_core::planner::{EnergyStudyRow, study_energy};
+use hydroplan_core::energy::{EnergyStudyRow, study_energy};
 
 use crate::cli::{Files, PlanArgs, plan_from_args, plan_request};
 

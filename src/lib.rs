@@ -18,7 +18,7 @@ pub mod simulate;
 /// The machine: from `dir` when given, else the one built into the program.
 pub fn load_machine(dir: Option<&Path>) -> anyhow::Result<Machine> {
     Ok(match dir {
-        Some(d) => Machine::load_dir(d).with_context(|| format!("the machine in {} does not load", d.display()))?,
+        Some(d) => Machine::load(d).with_context(|| format!("the machine in {} does not load", d.display()))?,
         None => Machine::bundled().context("the bundled machine does not load")?,
     })
 }

@@ -531,7 +531,7 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
 fn under_a_ceiling(machine: &Machine) -> Preset {
     let mut p = Preset::open("example1_pick_and_place", None).unwrap();
     let high = 100.0;
-    p.scene.fences = hydroplan_core::fences::FenceSpec {
+    p.scene.fences = hydroplan_core::FenceSpec {
         ceiling_z_m: Some(high),
         ..Default::default()
     };

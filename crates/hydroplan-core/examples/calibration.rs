@@ -401,7 +401,7 @@ fn main() -> Result<(), hydroplan_core::Error> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let dir = args.first().filter(|a| !a.starts_with("--"));
     let mut m = match dir {
-        Some(d) => Machine::load_dir(d)?,
+        Some(d) => Machine::load(d)?,
         None => Machine::bundled()?,
     };
     // `--power KW`: try a constant-power pump curve Q (P1 + P2) = W above the flow limit instead.

@@ -1,7 +1,7 @@
 //! Checking a taught path without planning it (as an offline robot programming tool checks a
 //! taught program against its cell): each knot's reach and joint limits (eq. A.6, Table A.1),
 //! the joint spline between the knots against the limits, and the whole motion against the work
-//! cell (`collision.rs`) and its fences (`fences.rs`). The spline is the planner's first one, over the lower bound V0′ of
+//! cell (`collision/`) and its fences (`fences/`). The spline is the planner's first one, over the lower bound V0′ of
 //! eq. (3.48); the planner's search re-shapes it (other h_i ratios), so a clean check is a
 //! strong hint, not a guarantee, and the plan itself is checked again.
 
@@ -164,9 +164,9 @@ pub fn check_path(machine: &Machine, req: &PlanRequest) -> Result<CheckReport> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::{Obstacle, Scene};
     use crate::planner::PlanOptions;
     use crate::preset::Preset;
+    use crate::scene::{Obstacle, Scene};
 
     #[test]
     fn a_knot_beyond_a_fence_and_a_motion_across_one_are_reported_naming_it() {
@@ -190,9 +190,9 @@ mod tests {
         let Knots::Cartesian(k) = &p.knots else { panic!() };
         let mid: [f64; 3] = std::array::from_fn(|i| 0.5 * (k[4][i] + k[5][i]));
         let mut boxed = req.clone();
-        boxed.scene.fences.keep_out = vec![crate::fences::KeepOut {
+        boxed.scene.fences.keep_out = vec![crate::scene::KeepOut {
             name: "scaffold".into(),
-            cuboid: crate::collision::BoxObstacle {
+            cuboid: crate::scene::BoxObstacle {
                 center_m: mid,
                 size_m: [0.6; 3],
                 yaw_deg: 0.0,

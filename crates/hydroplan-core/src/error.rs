@@ -169,7 +169,7 @@ pub enum Error {
         msg: String,
     },
     /// The motion brings an arm part closer than the clearance margin to an obstacle, the ground
-    /// or the machine's own undercarriage (`collision.rs`).
+    /// or the machine's own undercarriage (`collision/`).
     #[error(
         "the {link} comes within {clearance_m:.3} m of {obstacle} at t = {t_s:.2} s near knot {knot}, closer than the {margin_m:.2} m margin; move that knot away from {obstacle}"
     )]
@@ -187,7 +187,7 @@ pub enum Error {
         /// The clearance margin the request asks for (m).
         margin_m: f64,
     },
-    /// The motion crosses a virtual fence of the preset's `[fences]` (`fences.rs`): a ceiling, a
+    /// The motion crosses a virtual fence of the preset's `[fences]` (`fences/`): a ceiling, a
     /// floor, the swing sector or a keep-out volume.
     #[error(
         "the {link} crosses the fence '{fence}' {}, {beyond_m:.3} m beyond it; move that knot back inside the fences or move the fence in the preset's [fences]",

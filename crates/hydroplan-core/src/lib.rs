@@ -7,8 +7,21 @@
 //! [`scaling`] (Sec. 3.2.2), [`simplex`] (Sec. 3.3, App. C), [`planner`] (Ch. 4); [`stability`]
 //! (Sec. 5.2's tip-over constraint), [`demos`] (Sec. 3.2.1's demonstrations) and (ours) [`topp`]:
 //! the time-optimal parameterization along the path, and [`energy`]: the pumps' energy and the
-//! engine's fuel over a motion; plus
-//! [`machine`] loading, [`preset`] files, [`path`] (the knots and their re-sampling), [`export`], and (ours) [`teleop`]: jogging and driving the valves, [`fences`]: the virtual fences teach and teleop stop at and plans keep inside, [`route`](mod@route): the fastest path through the work cell (Sec. 5.2's candidate paths), [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's fluid dynamics, which the thesis leaves out), and [`score`](mod@score): an operator's run scored against the optimum.
+//! engine's fuel over a motion; plus [`machine`] loading, [`preset`] files, [`path`] (the knots
+//! and their re-sampling), [`export`], and (ours) [`scene`]: the work cell's obstacles, ground and
+//! fences as a preset gives them, [`collision`]: the arm's clearance to that cell,
+//! [`teleop`]: jogging and driving the valves, [`fences`]: the virtual fences teach and teleop
+//! stop at and plans keep inside, [`route`](mod@route): the fastest path through the work cell
+//! (Sec. 5.2's candidate paths), [`twin`]: the dynamic simulation that flies a plan (eq. 2.11's
+//! fluid dynamics, which the thesis leaves out), and [`score`](mod@score): an operator's run
+//! scored against the optimum.
+//!
+//! The modules form layers, each reading only those below it (`tests/module_graph.rs` keeps the
+//! graph free of circles): the data and the mathematics (`error`, `reference`, `numeric`,
+//! `simplex`, `kinematics`, `spline`, `dynamics`, `actuator`, `path`, `scene`, `preset`); the
+//! circuit, its limits and the arm's geometry (`hydraulics`, `scaling`, `stability`, `teleop`,
+//! `collision`); the machine that holds them; `fences` and `topp` on the machine; the planner;
+//! and what works on plans (`energy`, `twin`, `route`, `check`, `score`, `export`, `demos`).
 //!
 //! ```
 //! use hydroplan_core::{Machine, PlanRequest, PlanOptions, Knots, Progress, plan};
@@ -44,6 +57,7 @@ pub mod preset;
 pub mod reference;
 pub mod route;
 pub mod scaling;
+pub mod scene;
 pub mod score;
 pub mod simplex;
 pub mod spline;
@@ -53,9 +67,8 @@ pub mod topp;
 pub mod twin;
 
 pub use check::{CheckReport, check_path};
-pub use collision::{Obstacle, Scene};
 pub use error::{Error, Result};
-pub use fences::{CommandScale, FenceDistance, FenceSpec, Fences};
+pub use fences::{CommandScale, FenceDistance, Fences};
 pub use kinematics::{JOINT_NAMES, Joints};
 pub use machine::{Machine, MachineSources};
 pub use path::Knots;
@@ -65,6 +78,7 @@ pub use planner::{
 };
 pub use preset::Preset;
 pub use route::{Route, RouteEvent, RouteProgress, RouteRequest, route};
+pub use scene::{FenceSpec, Obstacle, Scene};
 pub use score::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
 pub use spline::{JointState, Trajectory};
 pub use topp::BoxLimits;

@@ -1,5 +1,5 @@
-//! Bracketing root finders shared by the circuit solves ([`crate::hydraulics`]), the exact λ
-//! ([`crate::scaling`]) and the time-optimal parameterization ([`crate::topp`]).
+//! Bracketing root finders shared by the circuit solves (`hydraulics`), the exact λ (`scaling`)
+//! and the time-optimal parameterization (`topp`), which all lie above this module.
 //!
 //! Numerical failure is a value: a root finder whose bracket holds no sign change returns `None`
 //! and never panics or loops (a trace event; the caller, which knows whether an end of its

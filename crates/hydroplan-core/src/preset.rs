@@ -2,10 +2,10 @@
 //!
 //! Schema: optional `name`, `description`, `payload_kg` (default 0), and exactly one of
 //! `knots_xyz_m = [[x, y, z], …]` (m, Appendix A base frame) or
-//! `knots_joint_deg = [[swing, boom, stick], …]` (deg); optional work cell (`collision.rs`):
+//! `knots_joint_deg = [[swing, boom, stick], …]` (deg); optional work cell (`scene/`):
 //! `ground_z_m` (m, base frame) and `obstacles = [{ name, box = { center_m, size_m, yaw_deg } }`
 //! or `{ name, cylinder = { center_m, radius_m, height_m } }, …]`; optional virtual fences
-//! (`fences.rs`): a `[fences]` table of `ceiling_z_m`, `floor_z_m` (m, at or above `ground_z_m`),
+//! (`scene/fence_spec.rs`): a `[fences]` table of `ceiling_z_m`, `floor_z_m` (m, at or above `ground_z_m`),
 //! `swing_deg = [min, max]`, `keep_out = [{ name, box = { center_m, size_m, yaw_deg } }, …]`,
 //! `braking_distance_m` and `stop_tolerance_m`. Unknown keys are errors.
 
@@ -14,10 +14,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::collision::{Obstacle, Scene};
 use crate::error::{Error, Result, decode_utf8, line_col};
-use crate::fences::FenceSpec;
 use crate::path::Knots;
+use crate::scene::{FenceSpec, Obstacle, Scene};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -342,7 +341,7 @@ mod tests {
 
     #[test]
     fn scene_round_trips_and_its_unknown_keys_are_errors() {
-        use crate::collision::CylinderObstacle;
+        use crate::scene::CylinderObstacle;
         let mut post = Obstacle {
             cylinder: Some(CylinderObstacle {
                 center_m: [2.0, -3.0, -1.0],

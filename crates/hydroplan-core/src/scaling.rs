@@ -116,7 +116,7 @@ pub fn cylinder_jacobians(hyd: &Hydraulics, s: &JointState) -> [f64; 2] {
 }
 
 /// The flow each pump must deliver at sample state `s` at unit speed, Q_need(1) of
-/// [`Hydraulics::flow_need`]: flows need no torques, so no dynamics either.
+/// [`Hydraulics::flow_needed_circuit`]: flows need no torques, so no dynamics either.
 #[inline]
 pub fn unit_flow_need(hyd: &Hydraulics, s: &JointState, jacobians: [f64; 2]) -> f64 {
     let q_in = [
@@ -124,7 +124,7 @@ pub fn unit_flow_need(hyd: &Hydraulics, s: &JointState, jacobians: [f64; 2]) -> 
         hyd.boom.inflow_with_jacobian(jacobians[0], s.vel[1]),
         hyd.stick.inflow_with_jacobian(jacobians[1], s.vel[2]),
     ];
-    hyd.flow_need(&q_in.map(|q_in| crate::actuator::Demand {
+    hyd.flow_needed_circuit(&q_in.map(|q_in| crate::actuator::Demand {
         q_in,
         ..Default::default()
     }))

@@ -8,9 +8,8 @@ mod common;
 use std::sync::atomic::AtomicBool;
 
 use approx::assert_relative_eq;
-use hydroplan_core::energy::{plan_energy, pump_power_w};
-use hydroplan_core::planner::energy_study::{TIME_BUCKETS, energy_graph, law_energy};
-use hydroplan_core::planner::{STUDY_STRETCHES, study_energy};
+use hydroplan_core::energy::study::{TIME_BUCKETS, energy_graph, law_energy};
+use hydroplan_core::energy::{STUDY_STRETCHES, plan_energy, pump_power_w, study_energy};
 use hydroplan_core::topp::Limits;
 use hydroplan_core::{Plan, PlanRequest, Progress, plan};
 

@@ -3,7 +3,8 @@
 
 mod common;
 
-use hydroplan_core::fences::{CEILING, FenceSpec, Fences, KeepOut, SWING_MAX};
+use hydroplan_core::fences::{CEILING, Fences, SWING_MAX};
+use hydroplan_core::scene::{FenceSpec, KeepOut};
 use hydroplan_core::{Error, Plan, PlanRequest, Preset, Progress, RouteProgress, RouteRequest, Scene, plan, route};
 
 fn request(p: &Preset, fences: FenceSpec) -> PlanRequest {
@@ -62,7 +63,7 @@ fn a_plan_through_a_fence_is_refused_naming_the_fence() {
     let boxed = FenceSpec {
         keep_out: vec![KeepOut {
             name: "scaffold".into(),
-            cuboid: hydroplan_core::collision::BoxObstacle {
+            cuboid: hydroplan_core::scene::BoxObstacle {
                 center_m: mid,
                 size_m: [0.6, 0.6, 0.6],
                 yaw_deg: 0.0,

@@ -138,13 +138,14 @@ impl Hydraulics {
     fn need(d: &CircuitDemand, mode: Mode) -> f64 {
         match mode {
             Mode::Combining => d[0].q_in.max(0.5 * (d[0].q_in + d[1].q_in + d[2].q_in)),
-            _ => Self::flow_needed(d),
+            _ => Self::flow_needed_thesis(d),
         }
     }
 
-    /// The least flow each pump must deliver for the desired motion: max(Q_bo, Q_sw + Q_st)
-    /// (Fig. 3.1), with cross-overs max(Q_sw, (Q_bo + Q_sw + Q_st) / 2).
-    pub fn flow_need(&self, d: &CircuitDemand) -> f64 {
+    /// The least flow each pump of this circuit must deliver for the desired motion:
+    /// [`Hydraulics::flow_needed_thesis`] with the cross-overs off, and with them on the lesser of
+    /// that and the combining need max(Q_sw, (Q_bo + Q_sw + Q_st) / 2).
+    pub fn flow_needed_circuit(&self, d: &CircuitDemand) -> f64 {
         self.modes()
             .iter()
             .map(|&m| Self::need(d, m))
@@ -195,9 +196,10 @@ impl Hydraulics {
         (swing, stick)
     }
 
-    /// Flow each pump must deliver for the desired motion: max(Q_bo, Q_sw + Q_st).
+    /// Flow each pump must deliver for the desired motion without cross-overs, the thesis's
+    /// circuit (Fig. 3.1): max(Q_bo, Q_sw + Q_st).
     #[inline]
-    pub fn flow_needed(d: &CircuitDemand) -> f64 {
+    pub fn flow_needed_thesis(d: &CircuitDemand) -> f64 {
         d[1].q_in.max(d[0].q_in + d[2].q_in)
     }
 
@@ -276,7 +278,7 @@ impl Hydraulics {
             return f64::INFINITY;
         }
         let (k, pt) = (self.k, self.p_tank);
-        let q = Self::flow_needed(d);
+        let q = Self::flow_needed_thesis(d);
         let bound = || -> Option<f64> {
             let boom = self.valves[1].solve_bound(&d[1], q, pt, k, pt, spools[1])?;
             let q_stick_valve = (q - if d[0].moving { d[0].q_in } else { 0.0 }).max(0.0);
@@ -316,7 +318,7 @@ impl Hydraulics {
         let relief = (line(&d[1]).max(line(&d[2])).max(p1).max(p2).max(stick) / self.main_relief)
             .max(line(&d[0]) / self.swing.relief)
             - 1.0;
-        let flow = Self::flow_needed(d) / self.pump.flow(p1 + p2) - 1.0;
+        let flow = Self::flow_needed_thesis(d) / self.pump.flow(p1 + p2) - 1.0;
         let floor = flow.max(relief);
         if floor.is_nan() { f64::NEG_INFINITY } else { floor }
     }
@@ -598,7 +600,7 @@ mod tests {
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
         let demand = |boom: f64, stick: f64| h.demands(&[0.0, 0.1, -1.4], &[0.0, 0.02, -0.02], &[0.0, boom, stick]);
-        let at_need = |d: &CircuitDemand| h.circuit(d, Hydraulics::flow_needed(d), Mode::Thesis).valves;
+        let at_need = |d: &CircuitDemand| h.circuit(d, Hydraulics::flow_needed_thesis(d), Mode::Thesis).valves;
         // The load that puts a pump pressure 1e-6 under relief at the need (bisection).
         let just_under = |pressure: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64| {
             for _ in 0..100 {

@@ -5,24 +5,26 @@
 //! One concept per file: [`tables`] (the tables and the pump curve), [`valve`] (one valve and
 //! its solve), [`circuit`] (the two lines at the planner's demand: operating point, margins,
 //! k factors), [`crossover`] (the cross-over valves of Sec. 2.1, ours when
-//! [`Crossover::enabled`], in that solve) and [`forward`] (the flows given spool displacements,
-//! for teleoperation).
+//! [`Crossover::enabled`], in that solve), [`forward`] (the flows given spool displacements,
+//! for teleoperation) and [`dynamic`] (the file's `[dynamics]` and `[feedback]`, which only the
+//! dynamic twin reads).
 
 pub mod circuit;
 pub mod crossover;
+pub mod dynamic;
 pub mod forward;
 pub mod tables;
 pub mod valve;
 
 pub use circuit::{Margin, OperatingPoint, scaling_factors};
 pub use crossover::{Crossover, CrossoverState, scaling_factors_crossover};
+pub use dynamic::{DynamicParams, FeedbackGains};
 pub use forward::ForwardState;
 pub use tables::{PumpCurve, Table};
 pub use valve::{Valve, ValveInput, ValveState};
 
 use crate::actuator::{Cylinder, Demand, SwingMotor};
 use crate::kinematics::Joints;
-use crate::twin::{DynamicParams, FeedbackGains};
 
 /// The whole circuit of Fig. 3.1: pumps, three valves, three actuators (SI units throughout).
 #[derive(Debug, Clone, PartialEq)]

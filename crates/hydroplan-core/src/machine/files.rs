@@ -9,14 +9,11 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::actuator::{Cylinder, SwingMotor};
-use crate::energy::Engine;
 use crate::error::{Error, Result, line_col};
-use crate::fences::FenceDefaults;
-use crate::hydraulics::{Crossover, Hydraulics, PumpCurve, Table, Valve, ValveInput};
+use crate::hydraulics::{Crossover, DynamicParams, FeedbackGains, Hydraulics, PumpCurve, Table, Valve, ValveInput};
 use crate::kinematics::Joints;
-use crate::twin::{DynamicParams, FeedbackGains};
 
-use super::machine_err;
+use super::{Engine, FenceDefaults, machine_err};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

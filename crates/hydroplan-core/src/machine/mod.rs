@@ -4,6 +4,7 @@
 //! fuel map; `files.rs`). Nothing physical is written
 //! in code.
 
+mod engine;
 mod files;
 mod urdf;
 
@@ -11,16 +12,16 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
 use crate::collision::ArmGeometry;
 use crate::dynamics::Chain;
-use crate::energy::Engine;
 use crate::error::{Error, IoError, Result, decode_utf8, line_col};
-use crate::fences::FenceDefaults;
 use crate::hydraulics::Hydraulics;
 use crate::kinematics::{Joints, Kinematics};
 use crate::stability::{Stability, StabilityError};
 
+pub use engine::Engine;
 pub(crate) use files::parse_toml;
 use files::{HydraulicsFile, hydraulics_from_file, parse_engine, parse_motion};
 use urdf::{check_urdf_numbers, kinematics_from_chain, parse_urdf};
@@ -50,10 +51,29 @@ pub struct Machine {
     pub joint_jerk_limit: Joints,
     /// The arm's collision geometry from the URDF's `<collision>` elements, built once here.
     pub geometry: ArmGeometry,
-    /// The engine driving the pumps: rating and fuel map (`engine.toml`, `energy.rs`).
+    /// The engine driving the pumps: rating and fuel map (`engine.toml`).
     pub engine: Engine,
     /// The fences' braking distance and stop tolerance where a preset gives none (`motion.toml`).
     pub fence_defaults: FenceDefaults,
+}
+
+/// The machine's braking distance and stop tolerance (`motion.toml`'s `[fences]`), which a
+/// preset's `[fences]` may override.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FenceDefaults {
+    /// Distance from a fence within which a command towards it is scaled down (m).
+    pub braking_distance_m: f64,
+    /// Distance from a fence within which a command towards it is stopped (m).
+    pub stop_tolerance_m: f64,
+}
+
+impl FenceDefaults {
+    /// Whether both are usable: a positive braking distance, a stop tolerance of 0 or more below it.
+    pub fn is_valid(&self) -> bool {
+        let (b, t) = (self.braking_distance_m, self.stop_tolerance_m);
+        b > 0.0 && b.is_finite() && t >= 0.0 && t < b
+    }
 }
 
 /// A machine file that parses but is wrong: the file and what to change.
@@ -175,13 +195,8 @@ impl Machine {
     }
 
     /// Loads a machine folder such as `assets/cat215b` (the files of [`BUNDLED_FILES`]).
-    pub fn load(dir: &Path) -> Result<Self> {
-        Self::parse(&MachineSources::read_dir(dir)?)
-    }
-
-    /// Loads a machine folder; the same as [`Machine::load`].
-    pub fn load_dir(dir: impl AsRef<Path>) -> Result<Self> {
-        Self::load(dir.as_ref())
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
+        Self::parse(&MachineSources::read_dir(dir.as_ref())?)
     }
 
     /// Loads a machine from a URDF and a hydraulics file given by path (the stability, motion and

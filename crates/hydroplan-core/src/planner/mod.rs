@@ -8,11 +8,9 @@
 //! [`PlanRequest`] → [`validate`] → [`plan()`] → [`Plan`], a value that answers queries. The parts:
 //! [`request`] (what to plan), [`converter`] (λ, Sec. 3.3), [`search`] (the simplex over h_i),
 //! [`timing`] (the reported timing), [`tolerance`] (moving knots), [`studies`] (the thesis's
-//! tables and studies), [`energy_study`] (ours: the time–fuel study) and [`plan`](mod@plan) (the
-//! result).
+//! tables and studies) and [`plan`](mod@plan) (the result).
 
 pub mod converter;
-pub mod energy_study;
 pub mod plan;
 pub mod request;
 pub mod search;
@@ -36,7 +34,6 @@ use search::{Searched, search_intervals};
 use timing::{feasible_samples, optimal_law};
 
 pub use crate::path::Knots;
-pub use energy_study::{EnergyStudy, EnergyStudyRow, STUDY_STRETCHES, study_energy};
 pub(crate) use plan::measure_clearance;
 pub use plan::{
     HistoryPoint, Plan, RunSummary, Sample, evaluate, evaluate_state, input_voltages, sample_at, valve_voltages,
@@ -360,7 +357,7 @@ fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Prog
     };
     let knot_times: Vec<f64> = trajectory.knot_times().iter().map(|&s| law.time_at(s)).collect();
     // The whole motion against the work cell: the clearance of every reported sample, and no
-    // contact between them (collision.rs bounds the sweep).
+    // contact between them (`collision/swept.rs` bounds the sweep).
     let mut samples = samples;
     let measured = measure_clearance(machine, &cell, &mut samples);
     if let Some(hit) =

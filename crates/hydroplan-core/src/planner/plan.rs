@@ -5,13 +5,14 @@
 
 use serde::Serialize;
 
-use crate::collision::{Cell, Clearance, Scene};
+use crate::collision::{Cell, Clearance};
 use crate::dynamics::Chain;
 use crate::error::Result;
 use crate::hydraulics::{OperatingPoint, ValveInput};
 use crate::kinematics::Joints;
 use crate::machine::Machine;
 use crate::path::Knots;
+use crate::scene::Scene;
 use crate::spline::{JointState, Trajectory};
 use crate::topp::{self, TimeLaw};
 
@@ -66,7 +67,7 @@ pub struct Sample {
     /// tipping line, negative tips.
     pub tip_margin: f64,
     /// Least distance from any arm part to any obstacle, the ground or the undercarriage (m,
-    /// `collision.rs`); 0 where they touch, and 0 in samples made without a scene check.
+    /// `collision/`); 0 where they touch, and 0 in samples made without a scene check.
     pub clearance_m: f64,
 }
 

@@ -6,11 +6,11 @@ use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
-use crate::collision::Scene;
 use crate::error::{Error, Result};
 use crate::kinematics::{Joints, unwrap_near};
 use crate::machine::Machine;
 pub use crate::path::Knots;
+use crate::scene::Scene;
 use crate::topp::BoxLimits;
 
 /// How each candidate timing is made feasible (the feasible solution converter, Sec. 3.3).
@@ -126,7 +126,7 @@ pub struct PlanOptions {
     #[serde(default)]
     pub crossover: Option<bool>,
     /// Least distance every arm part must keep from the obstacles, the ground and the machine's
-    /// undercarriage along the whole motion (m, `collision.rs`).
+    /// undercarriage along the whole motion (m, `collision/`).
     #[serde(default = "default_clearance_margin_m")]
     pub clearance_margin_m: f64,
 }

@@ -11,7 +11,7 @@
 //! slower than one that does not, unless the cell forces it, and the pad is then what to widen.
 //!
 //! A node is kept when the arm there keeps the clearance margin from the cell and stays inside
-//! the preset's fences (`fences.rs`: a fence's distance d counts as a clearance of d + margin, so
+//! the preset's fences (`fences/`: a fence's distance d counts as a clearance of d + margin, so
 //! one sweep bound serves both; the swing sector is the lattice's own box). An edge joins
 //! lattice neighbours (the 26 of a cube) when the straight joint segment between them keeps the
 //! margin at every point: between two poses a and b of the segment no arm point moves farther

@@ -28,10 +28,11 @@
 //!   `STUCK_LIMIT` times, gives up rather than crawl (`Err`, and a `debug` event; the planner
 //!   then keeps an earlier law or the constant scaling).
 //!
-//! The bound is planned [`JERK_RESERVE`] inside, the circuit's limits [`LIMIT_RESERVE`] inside,
-//! for what happens between the checked points; [`super::jerk_ratio`] measures the jerk the law
-//! reached. The law is slower than the second-order optimum mostly in the spline's first and last
-//! segments, where the shape terms alone hold ṡ near its cruise limit |θ'''| ṡ³ ≤ J.
+//! The bound is planned [`JERK_RESERVE`] inside, the circuit's limits
+//! [`LIMIT_RESERVE`](super::LIMIT_RESERVE) inside, for what happens between the checked points;
+//! [`super::jerk_ratio`] measures the jerk the law reached. The law is slower than the
+//! second-order optimum mostly in the spline's first and last segments, where the shape terms
+//! alone hold ṡ near its cruise limit |θ'''| ṡ³ ≤ J.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -40,7 +41,7 @@ use crate::kinematics::Joints;
 use crate::spline::Trajectory;
 
 use super::law::{NEWTON_TOL, TimeLaw, bracketed_newton, quartic_time};
-use super::oracle::{Limits, PathPoint, SpoolHint, no_hint};
+use super::oracle::{Limits, PathPoint, SpoolHint, joint_s3_window, no_hint, shape_jerk};
 use super::reachability::{controllable, with_knots};
 
 /// The jerk-bounded law of (T9) on `grid` (at least one interval) with the spline's knots added,
@@ -256,12 +257,6 @@ pub(super) fn third_derivative(tr: &Trajectory, seg: usize, tau: f64) -> Joints 
     tr.shape_at_segment(seg, tau)[2]
 }
 
-/// How far inside the circuit's and the tip-over limits of (T4) (in their margins' units,
-/// relative) the jerk-bounded law is planned: they are checked at five points of each step, and
-/// between those the motion can bend past them; the planner's final exact time scaling slows the
-/// whole motion for any excess at a reported sample, and a law scaled 1e-3 off its limits no
-/// longer counts as on them, so the reserve stays well below that.
-pub const LIMIT_RESERVE: f64 = 3e-4;
 /// Share of the jerk bound J of (T8) held back when planning, for the jerk between the points
 /// each step checks (second order in the step's length).
 pub const JERK_RESERVE: f64 = 2e-4;
@@ -311,17 +306,6 @@ fn jerk_window(d1: &Joints, d2: &Joints, d3: &Joints, v: f64, a: f64, bound: &Jo
         hi = hi.min(h);
     }
     (lo <= hi).then_some((lo, hi))
-}
-
-/// The shape terms of one joint's jerk, 3 θ'' ṡ s̈ + θ''' ṡ³ (what θ' s⃛ adds to).
-pub(super) fn shape_jerk(d2: f64, d3: f64, v: f64, a: f64) -> f64 {
-    3.0 * d2 * v * a + d3 * v * v * v
-}
-
-/// The s⃛ keeping one joint's jerk θ' s⃛ + c within ±bound (θ' ≠ 0): (lowest, highest).
-pub(super) fn joint_s3_window(d1: f64, c: f64, bound: f64) -> (f64, f64) {
-    let (e1, e2) = ((-bound - c) / d1, (bound - c) / d1);
-    (e1.min(e2), e1.max(e2))
 }
 
 /// One grid step of the jerk-bounded law: from ṡ = v, s̈ = a, s⃛ linear in time from j0 to j1

@@ -95,10 +95,10 @@ pub mod least_energy;
 pub mod oracle;
 pub mod reachability;
 
-pub use jerk::{JERK_RESERVE, LIMIT_RESERVE};
+pub use jerk::JERK_RESERVE;
 pub use law::{TimeLaw, box_lambdas, jerk_at, jerk_ratio, state_at};
 pub use least_energy::{EnergyGraph, LeastEnergyLaw};
-pub use oracle::{BoxLimits, Limits, PathPoint, SpoolHint};
+pub use oracle::{BoxLimits, LIMIT_RESERVE, Limits, PathPoint, SpoolHint};
 pub use reachability::{jerk_grid, refined_grid, uniform_grid, with_knots};
 
 /// The grid s_0 … s_N of (T3) that [`parameterize`] works on (ours).

@@ -8,7 +8,12 @@ use crate::kinematics::Joints;
 use crate::spline::{JointState, Trajectory};
 use crate::stability::Stability;
 
-use super::jerk::{LIMIT_RESERVE, joint_s3_window, shape_jerk};
+/// How far inside the circuit's and the tip-over limits of (T4) (in their margins' units,
+/// relative) the jerk-bounded law is planned: they are checked at five points of each step, and
+/// between those the motion can bend past them; the planner's final exact time scaling slows the
+/// whole motion for any excess at a reported sample, and a law scaled 1e-3 off its limits no
+/// longer counts as on them, so the reserve stays well below that.
+pub const LIMIT_RESERVE: f64 = 3e-4;
 
 /// Joint boxes |θ̇_j| ≤ v_j, |θ̈_j| ≤ a_j of (T4)'s box mode (rad/s, rad/s²): the plain limits
 /// robotics planners such as TOPP-RA take.
@@ -283,6 +288,17 @@ impl Limits<'_> {
         }
         (lo <= hi).then_some((lo, hi))
     }
+}
+
+/// The shape terms of one joint's jerk, 3 θ'' ṡ s̈ + θ''' ṡ³ (what θ' s⃛ adds to).
+pub(super) fn shape_jerk(d2: f64, d3: f64, v: f64, a: f64) -> f64 {
+    3.0 * d2 * v * a + d3 * v * v * v
+}
+
+/// The s⃛ keeping one joint's jerk θ' s⃛ + c within ±bound (θ' ≠ 0): (lowest, highest).
+pub(super) fn joint_s3_window(d1: f64, c: f64, bound: f64) -> (f64, f64) {
+    let (e1, e2) = ((-bound - c) / d1, (bound - c) / d1);
+    (e1.min(e2), e1.max(e2))
 }
 
 /// The state constraint of (T8): ≤ 0 where the jerk window at (ṡ, s̈) is not empty

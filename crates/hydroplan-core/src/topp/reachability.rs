@@ -147,7 +147,7 @@ impl Limits<'_> {
             Limits::Hydraulic { hyd, .. } => {
                 // Flows are linear in ṡ, so Q_need(ṡ) = ṡ Q_need(1) ≤ Q_max bounds x from above.
                 let d1 = hyd.demands_with_jacobians(p.jacobians, &p.state.vel, &[0.0; 3]);
-                let q = Hydraulics::flow_needed(&d1);
+                let q = Hydraulics::flow_needed_thesis(&d1);
                 if q > 0.0 {
                     (hyd.pump.max_flow() / q).powi(2).min(X_CAP)
                 } else {

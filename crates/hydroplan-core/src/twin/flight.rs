@@ -356,7 +356,7 @@ pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Resu
 impl Flight {
     /// Fuel the engine burns over the flight (g): the pumps' power at each sample through the
     /// engine's fuel map.
-    pub fn fuel_g(&self, engine: &crate::energy::Engine) -> f64 {
+    pub fn fuel_g(&self, engine: &crate::machine::Engine) -> f64 {
         let power: Vec<(f64, f64)> = self.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
         engine.fuel_g(&power)
     }

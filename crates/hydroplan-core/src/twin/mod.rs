@@ -13,7 +13,8 @@
 //! a first-order lag; relief valves open with a linear override; load-check and make-up check
 //! valves keep oil from flowing back. Orifices are laminar below a small drop and check valves
 //! open over a small width ([`orifice`]), so the implicit solver's Newton steps converge.
-//! Every parameter is in the hydraulics file's `[dynamics]` and `[feedback]` sections.
+//! Every parameter is in the hydraulics file's `[dynamics]` and `[feedback]` sections
+//! ([`DynamicParams`](crate::hydraulics::DynamicParams), [`FeedbackGains`](crate::hydraulics::FeedbackGains)).
 //!
 //! Still left out: leakage, the chambers' volume change over a stroke in C, hose and line
 //! pressure drops, the engine's speed droop, the cylinders' end cushions, the valves' flow
@@ -24,12 +25,10 @@
 mod flight;
 mod model;
 pub mod orifice;
-mod params;
 #[cfg(test)]
 mod tests;
 
 pub use flight::{Feedback, Flight, FlightSample, fly};
-pub use params::{DynamicParams, FeedbackGains};
 
 /// Number of [`EnergyTerm`]s.
 pub const ENERGY_TERMS: usize = 7;

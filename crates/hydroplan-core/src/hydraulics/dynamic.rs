@@ -1,6 +1,6 @@
-//! The dynamic twin's parameters (`[dynamics]` and `[feedback]` of the hydraulics file, in SI
-//! units): the compliances C = V / β of eq. (2.11), the pump regulator's lag, the relief,
-//! check and make-up valves, the damping d of eq. (2.15), the PI gains.
+//! The hydraulics file's `[dynamics]` and `[feedback]` (SI units), which the dynamic twin needs
+//! beyond the steady-state circuit: the compliances C = V / β of eq. (2.11), the pump regulator's
+//! lag, the relief, check and make-up valves, the damping d of eq. (2.15), the PI gains.
 
 /// Parameters of the dynamic model that the steady-state model does not need (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,17 +3,18 @@
 //! c = 1/σ), and (b) the least-pump-energy timing of the same path for T = σ T_min
 //! ([`crate::topp::least_energy`]), both evaluated as plans are (the samples of
 //! [`evaluate_state`] at evenly spaced times and every knot's), energy and fuel by `energy.rs`.
+//! A computation on plans, so above the planner.
 
 use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
-use crate::energy::{PlanEnergy, samples_energy};
 use crate::error::{Error, Result};
 use crate::machine::Machine;
+use crate::planner::{Plan, Sample, evaluate_state};
 use crate::topp::{self, EnergyGraph, Limits, TimeLaw};
 
-use super::{Plan, Sample, evaluate_state};
+use super::{PlanEnergy, samples_energy};
 
 /// The stretches σ of the study when none are given.
 pub const STUDY_STRETCHES: [f64; 4] = [1.0, 1.1, 1.25, 1.5];
