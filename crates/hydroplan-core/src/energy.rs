@@ -134,12 +134,7 @@ impl PlanEnergy {
 /// The energy of a plan's reported motion, (E1)–(E5) over [`Plan::samples`] (on the circuit the
 /// plan was made on: its cross-over override applied).
 pub fn plan_energy(machine: &Machine, plan: &Plan) -> PlanEnergy {
-    match plan.options.crossover {
-        Some(on) if on != machine.hydraulics.crossover_on() => {
-            samples_energy(&machine.with_crossover(on), plan.samples())
-        }
-        _ => samples_energy(machine, plan.samples()),
-    }
+    samples_energy(&plan.circuit_machine(machine), plan.samples())
 }
 
 /// (E1)–(E5) over samples in time order, each as [`crate::planner::evaluate_state`] makes them.

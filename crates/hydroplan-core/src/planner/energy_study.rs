@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::machine::Machine;
 use crate::topp::{self, EnergyGraph, Limits, TimeLaw};
 
+use super::timing::reported_times;
 use super::{Plan, Sample, evaluate_state};
 
 /// The stretches σ of the study when none are given.
@@ -85,7 +86,7 @@ pub fn energy_graph(machine: &Machine, plan: &Plan, stretches: &[f64], cancel: &
             reason: "the energy study needs the hydraulic model (plain boxes have no pump power)",
         });
     }
-    let machine = plan_machine(machine, plan);
+    let machine = &*plan.circuit_machine(machine);
     let chain = machine.chain_with_payload(plan.payload_kg);
     let limits = Limits::Hydraulic {
         hyd: &machine.hydraulics,
@@ -128,14 +129,15 @@ pub fn study_energy(
         });
     }
     let graph = energy_graph(machine, plan, stretches, cancel)?;
-    let m = plan_machine(machine, plan);
+    // The plan's circuit once for every row (each law's energy then borrows it).
+    let machine = &*plan.circuit_machine(machine);
     let t_min = plan.duration();
     let durations: Vec<f64> = stretches.iter().map(|s| s * t_min).collect();
     let laws = graph.for_durations(&durations, TIME_BUCKETS, cancel)?;
     let mut rows = Vec::with_capacity(stretches.len());
     for (&sigma, found) in stretches.iter().zip(laws) {
-        let baseline = law_energy(&m, plan, &plan.timing_law().scaled(sigma), Some(sigma));
-        let least = law_energy(&m, plan, &found.law, None);
+        let baseline = law_energy(machine, plan, &plan.timing_law().scaled(sigma), Some(sigma));
+        let least = law_energy(machine, plan, &found.law, None);
         let row = EnergyStudyRow {
             stretch: sigma,
             motion_time_s: found.duration(),
@@ -160,29 +162,15 @@ pub fn study_energy(
     })
 }
 
-/// The machine a plan was made on (its cross-over override applied).
-fn plan_machine(machine: &Machine, plan: &Plan) -> Machine {
-    match plan.options.crossover {
-        Some(on) if on != machine.hydraulics.crossover_on() => machine.with_crossover(on),
-        _ => machine.clone(),
-    }
-}
-
 /// The energy of `law` along the plan's path, evaluated as plans are: with `stretch` σ at the
 /// plan's own sample times × σ (the uniform stretch of its law), else at as many evenly spaced
-/// times as the plan has samples, and every knot's time.
+/// times as the plan has samples, and every knot's time; on the circuit the plan was made on
+/// ([`Plan::circuit_machine`]).
 pub fn law_energy(machine: &Machine, plan: &Plan, law: &TimeLaw, stretch: Option<f64>) -> PlanEnergy {
+    let machine = &*plan.circuit_machine(machine);
     let times: Vec<f64> = match stretch {
         Some(s) => plan.samples().iter().map(|x| x.t * s).collect(),
-        None => {
-            let rows = plan.samples().len().max(2);
-            let end = law.duration();
-            let mut t: Vec<f64> = (0..rows).map(|i| end * i as f64 / (rows - 1) as f64).collect();
-            t.extend(plan.trajectory.knot_times().iter().map(|&s| law.time_at(s)));
-            t.sort_by(f64::total_cmp);
-            t.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
-            t
-        }
+        None => reported_times(&plan.trajectory, law, plan.samples().len().max(2)),
     };
     let chain = machine.chain_with_payload(plan.payload_kg);
     let samples: Vec<Sample> = times

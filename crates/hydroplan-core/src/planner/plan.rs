@@ -1,13 +1,17 @@
 //! A finished plan and the samples it reports: [`Plan`] answers queries along the motion
 //! ([`Plan::at`], [`Plan::duration`], [`Plan::samples`]); [`evaluate`] and [`evaluate_state`] run
 //! a state through the linkage dynamics (2.1), the actuators (2.3–2.25), the steady-state circuit
-//! (Sec. 3.2.1) and the tip-over margin.
+//! (Sec. 3.2.1) and the tip-over margin; the planner's last stage, `check_motion`, holds a
+//! plan's motion against the work cell and the fences.
+
+use std::borrow::Cow;
 
 use serde::Serialize;
 
-use crate::collision::{Cell, Clearance, Scene};
+use crate::collision::{Cell, Clearance, Contact, Scene};
 use crate::dynamics::Chain;
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::fences::crossing_error;
 use crate::hydraulics::{OperatingPoint, ValveInput};
 use crate::kinematics::Joints;
 use crate::machine::Machine;
@@ -15,6 +19,8 @@ use crate::path::Knots;
 use crate::spline::{JointState, Trajectory};
 use crate::topp::{self, TimeLaw};
 
+use super::request::PlanInput;
+use super::timing::Timed;
 use super::{LambdaMethod, PlanOptions, Search, Timing, v0_lower_bound};
 
 /// One simplex run: where it started and ended (Table 4.1).
@@ -201,8 +207,16 @@ impl Plan {
         &self.law
     }
 
-    /// The reported motion re-evaluated with another payload at the same sample times (what-if).
+    /// `machine` on the circuit this plan was made on: its cross-over override applied
+    /// ([`Machine::for_crossover`]), so whatever is evaluated on it is evaluated as planned.
+    pub fn circuit_machine<'m>(&self, machine: &'m Machine) -> Cow<'m, Machine> {
+        machine.for_crossover(self.options.crossover)
+    }
+
+    /// The reported motion re-evaluated with another payload at the same sample times (what-if),
+    /// on the circuit the plan was made on ([`Plan::circuit_machine`]).
     pub fn evaluate_with_payload(&self, machine: &Machine, payload_kg: f64) -> Vec<Sample> {
+        let machine = &*self.circuit_machine(machine);
         let chain = machine.chain_with_payload(payload_kg.max(0.0));
         self.samples
             .iter()
@@ -336,6 +350,54 @@ pub(crate) fn measure_clearance(
             (s.t, s.state, c)
         })
         .collect()
+}
+
+/// Stage 4, check (ours, after Sec. 5.2's work cell): every reported sample's clearance, no
+/// contact between them (`collision.rs` bounds the sweep), and no fence crossed.
+pub(super) fn check_motion(input: &PlanInput, timed: &mut Timed) -> Result<()> {
+    let (machine, margin_m) = (input.machine, input.req.options.clearance_margin_m);
+    let (trajectory, law) = (&timed.trajectory, &timed.law);
+    let measured = measure_clearance(machine, &input.cell, &mut timed.samples);
+    if let Some(hit) = machine
+        .geometry
+        .check_measured_motion(&machine.chain, &input.cell, margin_m, &measured, &|t| {
+            topp::state_at(trajectory, law, t)
+        })
+    {
+        return Err(collision_error(hit, &timed.knot_times, margin_m));
+    }
+    // And against the preset's fences, as against an obstacle.
+    if !input.fences.is_empty() {
+        let states: Vec<(f64, JointState)> = measured.iter().map(|&(t, s, _)| (t, s)).collect();
+        if let Some(c) = input
+            .fences
+            .check_motion(machine, &states, &|t| topp::state_at(trajectory, law, t))
+        {
+            return Err(crossing_error(c, &timed.knot_times));
+        }
+    }
+    Ok(())
+}
+
+/// The knot passed nearest to time `t` of a motion whose knots are passed at `knot_times` (0 for none).
+fn nearest_knot(knot_times: &[f64], t: f64) -> usize {
+    knot_times
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+        .map_or(0, |(k, _)| k)
+}
+
+/// The error of a contact at time `hit.t` of a motion whose knots are passed at `knot_times`.
+pub(crate) fn collision_error(hit: Contact, knot_times: &[f64], margin_m: f64) -> Error {
+    Error::Collision {
+        link: hit.clearance.link,
+        obstacle: hit.clearance.obstacle,
+        t_s: hit.t,
+        knot: nearest_knot(knot_times, hit.t),
+        clearance_m: hit.clearance.distance_m,
+        margin_m,
+    }
 }
 
 #[cfg(test)]

@@ -1,17 +1,23 @@
 //! What to plan and how: the request (knots, payload, work cell, where the intervals come from,
 //! knot tolerance), the options of the thesis's method and of ours, progress and cancellation,
-//! and [`validate`], which checks a request against the machine before anything is planned.
+//! and [`validate`], which checks a request against the machine before anything is planned
+//! (with the checks that need the loaded chain, fences and cell, the planner's first stage).
 
 use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
-use crate::collision::Scene;
+use crate::collision::{Cell, Scene};
+use crate::dynamics::Chain;
 use crate::error::{Error, Result};
+use crate::fences::{Fences, knot_error};
 use crate::kinematics::{Joints, unwrap_near};
 use crate::machine::Machine;
 pub use crate::path::Knots;
+use crate::spline::JointState;
 use crate::topp::BoxLimits;
+
+use super::converter::ACTUATORS;
 
 /// How each candidate timing is made feasible (the feasible solution converter, Sec. 3.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -429,6 +435,120 @@ pub fn validate(machine: &Machine, req: &PlanRequest) -> Result<ValidPath> {
         }
     }
     Ok(ValidPath { joints, xyz })
+}
+
+/// A request ready to plan on one machine (its cross-over override applied): the path, the work
+/// cell, the fences and the chain carrying the payload, as [`validate_input`] leaves them.
+pub(super) struct PlanInput<'a> {
+    pub(super) machine: &'a Machine,
+    pub(super) req: &'a PlanRequest,
+    pub(super) path: ValidPath,
+    pub(super) cell: Cell,
+    pub(super) fences: Fences,
+    pub(super) chain: Chain,
+    /// The tip-over constraint (Sec. 5.2): the machine's; plain boxes replace the machine by
+    /// joint limits, so none under them.
+    pub(super) min_tip_margin: Option<f64>,
+}
+
+impl PlanInput<'_> {
+    /// Samples per segment of the reported grid: a multiple of the search grid, so the search's
+    /// samples are among the reported.
+    pub(super) fn output_per_segment(&self) -> usize {
+        let opts = &self.req.options;
+        let segs = self.path.joints.len() - 1;
+        let mult = opts.output_samples.div_ceil(segs * opts.samples_per_segment).max(1);
+        opts.samples_per_segment * mult
+    }
+}
+
+/// Stage 1, validate (Sec. 3.2.2, A.2): [`validate`], then what needs the loaded machine: the
+/// given intervals h_i, no knot beyond a fence, and the payload held (and standing) at every knot.
+pub(super) fn validate_input<'a>(
+    machine: &'a Machine,
+    req: &'a PlanRequest,
+    intervals: Option<&[f64]>,
+) -> Result<PlanInput<'a>> {
+    let path = validate(machine, req)?;
+    let opts = &req.options;
+    let cell = Cell::new(&req.scene)?;
+    let fences = Fences::new(machine, &req.scene)?;
+    let chain = machine.chain_with_payload(req.payload_kg);
+    let hyd = &machine.hydraulics;
+    let joints = &path.joints;
+    if let Some(h) = intervals {
+        if h.len() + 1 != joints.len() {
+            return Err(Error::BadIntervals {
+                count: h.len(),
+                expected: joints.len() - 1,
+                reason: "one interval per pair of consecutive knots",
+            });
+        }
+        if let Some(v) = h.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
+            return Err(Error::BadIntervals {
+                count: h.len(),
+                expected: joints.len() - 1,
+                reason: if v.is_nan() {
+                    "an interval is NaN"
+                } else {
+                    "every interval must be a positive number of seconds"
+                },
+            });
+        }
+    }
+    // No knot beyond a fence: said before anything is planned.
+    if let Some(e) = joints
+        .iter()
+        .enumerate()
+        .find_map(|(k, q)| knot_error(&fences, machine, k, q))
+    {
+        return Err(e);
+    }
+    // Holding the payload at the knots themselves must be possible at all.
+    if opts.box_limits.is_none() {
+        for (k, q) in joints.iter().enumerate() {
+            let g = chain.inverse_dynamics(q, &[0.0; 3], &[0.0; 3], 1.0);
+            if let Some(v) = hyd.hold_violation(&hyd.demands(q, &[0.0; 3], &g)) {
+                return Err(Error::PayloadTooHeavy {
+                    knot: k,
+                    actuator: ACTUATORS[v.actuator],
+                    pressure_mpa: v.pressure / 1e6,
+                    relief_mpa: v.relief / 1e6,
+                });
+            }
+            // The machine must stand at every knot with the payload held still (Sec. 5.2).
+            if let Some(min) = opts.min_tip_margin {
+                let margin = machine.stability.margin_at(
+                    &chain,
+                    &JointState {
+                        pos: *q,
+                        ..JointState::default()
+                    },
+                );
+                if !(margin >= min) {
+                    return Err(Error::TipOver {
+                        knot: k,
+                        margin,
+                        min_margin: min,
+                    });
+                }
+            }
+        }
+    }
+    let min_tip_margin = if opts.box_limits.is_some() {
+        None
+    } else {
+        opts.min_tip_margin
+    };
+    Ok(PlanInput {
+        machine,
+        req,
+        path,
+        cell,
+        fences,
+        chain,
+        min_tip_margin,
+    })
 }
 
 #[cfg(test)]

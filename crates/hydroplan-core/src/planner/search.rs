@@ -2,14 +2,19 @@
 //! bound V0′ of eq. (3.48), the thesis's downhill simplex runs from it, and (ours, the default
 //! search) restarts at the best point while the last run still gained enough.
 
+use std::cell::RefCell;
+use std::sync::atomic::Ordering;
+
 use crate::actuator::Cylinder;
 use crate::error::{Error, Result};
 use crate::kinematics::Joints;
 use crate::machine::Machine;
+use crate::scaling::LambdaHints;
 use crate::simplex::{self, SimplexOptions, Stop};
 
-use super::converter::{Converter, Reject};
-use super::{HistoryPoint, PlanOptions, Progress, ProgressEvent, RunSummary, Search};
+use super::converter::{Converter, Reject, reject_error};
+use super::request::PlanInput;
+use super::{HistoryPoint, LambdaMethod, PlanOptions, Progress, ProgressEvent, RunSummary, Search, Start};
 
 /// Restarts the default search may add after the thesis's runs.
 pub const EXTRA_RESTARTS: usize = 6;
@@ -49,6 +54,166 @@ pub(super) struct Searched {
     pub(super) start_time_s: f64,
     pub(super) runs: Vec<RunSummary>,
     pub(super) history: Vec<HistoryPoint>,
+}
+
+/// What the search stage found: the lower bound V0′ (eq. 3.48), the λ that made it V0 (Table 4.3),
+/// V0's time under the thesis's one-shot converter, and the search's result.
+pub(super) struct Found {
+    pub(super) v0_lower: Vec<f64>,
+    pub(super) lambda_v0: f64,
+    pub(super) one_shot_start_time_s: f64,
+    pub(super) searched: Searched,
+}
+
+/// Stage 2, search (Sec. 3.3, Fig. 3.28): the first feasible vertex V0 = λ V0′ (eq. 3.48), then
+/// the simplex over h_i from V0 or from a warm start; given intervals are only scaled by λ.
+pub(super) fn find_intervals(input: &PlanInput, start: Start, progress: &Progress) -> Result<Found> {
+    let machine = input.machine;
+    let opts = input.req.options;
+    let joints = &input.path.joints[..];
+    let intervals = start.given();
+    let (search_hints, fine_hints) = fresh_hints();
+    let search = Converter {
+        machine,
+        chain: &input.chain,
+        joints,
+        per_segment: opts.samples_per_segment,
+        method: opts.lambda,
+        boxes: opts.box_limits,
+        min_tip_margin: input.min_tip_margin,
+        hints: &search_hints,
+    };
+    let fine = Converter {
+        per_segment: input.output_per_segment(),
+        hints: &fine_hints,
+        ..search
+    };
+
+    // V0' (3.48) and the first feasible vertex V0 = λ V0'.
+    // With the intervals given, V0 is only reported: its spline (another shape through the same
+    // knots) may leave a joint's range where the given one does not, and is then reported as NaN.
+    let v0_lower = v0_lower_bound(machine, joints);
+    let lambda_v0 = match search.lambda(&v0_lower) {
+        Ok((l, _)) => l,
+        Err(r) if intervals.is_some() => {
+            tracing::debug!(reason = ?r, "V0' has no feasible scaling; the given intervals are planned without it");
+            f64::NAN
+        }
+        Err(r) => return Err(reject_error(r, &search, &v0_lower)),
+    };
+    let v0: Vec<f64> = v0_lower.iter().map(|h| h * lambda_v0).collect();
+    let one_shot_start_time_s = one_shot_start_time(&search, &fine, &v0_lower);
+    // λ on the fine grid (for the one-shot method, whose result is reported as it is, only what
+    // the tip-over constraint needs there, else 1) and the motion time it gives: every reported
+    // time is measured there.
+    // The exact λ on the pumps' limits is taken a part in 10¹² slower: it puts a sample on its
+    // limit to the last bit for the λ-scaled states, and the reported samples, recomputed from
+    // the scaled spline, differ from those in the last bits (k could read 1 − 1e-15 there).
+    let fine_scale = |h: &[f64]| -> std::result::Result<(f64, f64), Reject> {
+        let l = match (opts.lambda, opts.box_limits) {
+            (_, Some(_)) => fine.lambda(h)?.0,
+            (LambdaMethod::Exact, None) => fine.lambda(h)?.0 * (1.0 + 1e-12),
+            (LambdaMethod::OneShot, None) => fine.one_shot_tip_lambda(h)?,
+        };
+        Ok((l, l * h.iter().sum::<f64>()))
+    };
+    let warm = match start {
+        Start::Warm(h) => warm_start(&search, &fine, &fine_scale, h),
+        _ => None,
+    };
+    let searched = match (intervals, warm) {
+        (Some(h), _) => {
+            let (l, t) = fine_scale(h).map_err(|r| reject_error(r, &fine, h))?;
+            Searched {
+                best: h.to_vec(),
+                best_lambda: l,
+                start_time_s: t,
+                runs: Vec::new(),
+                history: Vec::new(),
+            }
+        }
+        (None, Some((w, s))) => search_intervals(&search, &fine_scale, &w, s, &opts, progress)?,
+        (None, None) => {
+            let s = fine_scale(&v0).map_err(|r| reject_error(r, &fine, &v0))?;
+            search_intervals(&search, &fine_scale, &v0, s, &opts, progress)?
+        }
+    };
+    // A cancel that came after the search ends the plan here, before the timing and the fine evaluation.
+    if progress.cancel.load(Ordering::Relaxed) {
+        return Err(Error::Cancelled);
+    }
+    Ok(Found {
+        v0_lower,
+        lambda_v0,
+        one_shot_start_time_s,
+        searched,
+    })
+}
+
+/// Empty spool guesses for a search-grid and a fine-grid converter.
+fn fresh_hints() -> (RefCell<LambdaHints>, RefCell<LambdaHints>) {
+    (
+        RefCell::new(LambdaHints::default()),
+        RefCell::new(LambdaHints::default()),
+    )
+}
+
+/// The vertex V0 under the thesis's one-shot converter (Fig. 3.26), made as a one-shot plan makes
+/// it (its own hints, so the search's are untouched): its motion time on the fine grid, NaN
+/// where V0′ has no feasible scaling.
+fn one_shot_start_time(search: &Converter, fine: &Converter, v0_lower: &[f64]) -> f64 {
+    let hints = fresh_hints();
+    let coarse = Converter {
+        method: LambdaMethod::OneShot,
+        hints: &hints.0,
+        ..*search
+    };
+    let fine = Converter {
+        method: LambdaMethod::OneShot,
+        hints: &hints.1,
+        ..*fine
+    };
+    let at = |l: f64| -> std::result::Result<f64, Reject> {
+        let v: Vec<f64> = v0_lower.iter().map(|h| h * l).collect();
+        let scale = if fine.boxes.is_some() {
+            fine.lambda(&v)?.0
+        } else {
+            fine.one_shot_tip_lambda(&v)?
+        };
+        Ok(scale * v.iter().sum::<f64>())
+    };
+    coarse.lambda(v0_lower).and_then(|(l, _)| at(l)).unwrap_or(f64::NAN)
+}
+
+/// A warm start h made feasible by λ, with its fine-grid λ and time, where both scalings exist;
+/// otherwise the search starts at V0, and says why.
+fn warm_start(
+    search: &Converter,
+    fine: &Converter,
+    fine_scale: &FineScale,
+    h: &[f64],
+) -> Option<(Vec<f64>, (f64, f64))> {
+    let l = match search.lambda(h) {
+        Ok((l, _)) => l,
+        Err(r) => {
+            tracing::info!(
+                reason = %reject_error(r, search, h),
+                "the warm start has no feasible scaling: the search starts at V0"
+            );
+            return None;
+        }
+    };
+    let w: Vec<f64> = h.iter().map(|v| v * l).collect();
+    match fine_scale(&w) {
+        Ok(s) => Some((w, s)),
+        Err(r) => {
+            tracing::info!(
+                reason = %reject_error(r, fine, &w),
+                "the warm start has no feasible scaling on the reported grid: the search starts at V0"
+            );
+            None
+        }
+    }
 }
 
 /// λ on the fine grid and the motion time it gives, for intervals h.

@@ -3,9 +3,10 @@
 //! them, time-scaled exactly so that every reported sample is feasible (under plain boxes, every
 //! instant of the motion).
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::dynamics::Chain;
+use crate::error::{Error, Result};
 use crate::kinematics::Joints;
 use crate::machine::Machine;
 use crate::scaling::{LambdaOptions, Prepared, PreparedSample};
@@ -13,7 +14,9 @@ use crate::spline::{JointState, Trajectory};
 use crate::stability::TipPrepared;
 use crate::topp::{self, BoxLimits, Grid, Limits, TimeLaw, TimingOptions};
 
-use super::{PlanOptions, Sample, evaluate_state};
+use super::request::PlanInput;
+use super::search::Searched;
+use super::{JerkLimit, PlanOptions, Progress, Sample, Timing, evaluate, evaluate_state};
 
 /// Rounds of local grid refinement of the optimal timing.
 const REFINE_ROUNDS: usize = 2;
@@ -34,8 +37,121 @@ const BOX_SPLIT: usize = 32;
 /// it, and a finer grid there follows the limit more closely.
 const SLACK_SPLIT: usize = 8;
 
+/// The best spline and its reported motion, as the time stage leaves them.
+pub(super) struct Timed {
+    /// The best spline at its constant scaling λ.
+    pub(super) trajectory: Trajectory,
+    /// Its motion time under that scaling (s).
+    pub(super) constant_time: f64,
+    /// The reported timing law s(t) along it.
+    pub(super) law: TimeLaw,
+    /// The reported samples.
+    pub(super) samples: Vec<Sample>,
+    /// The time each knot is passed (s).
+    pub(super) knot_times: Vec<f64>,
+}
+
+/// Stage 3, time (Sec. 3.1.2; ours, [`crate::topp`]): the best spline at its constant scaling λ,
+/// and as `options.timing` says its time-optimal law where that is faster, with the samples.
+pub(super) fn time_motion(input: &PlanInput, searched: &Searched, progress: &Progress) -> Result<Timed> {
+    // The best spline at its constant scaling, exactly feasible on the fine grid.
+    let h_final: Vec<f64> = searched.best.iter().map(|h| h * searched.best_lambda).collect();
+    let trajectory = Trajectory::new(&input.path.joints, &h_final);
+    let constant_time = trajectory.duration();
+    let optimal = match input.req.options.timing {
+        Timing::Constant => None,
+        Timing::Optimal => optimal_motion(input, &trajectory, progress)?,
+    };
+    let (law, samples) = optimal.unwrap_or_else(|| {
+        (
+            TimeLaw::identity(constant_time),
+            evaluate(
+                input.machine,
+                &trajectory,
+                input.req.payload_kg,
+                input.output_per_segment(),
+            ),
+        )
+    });
+    let knot_times: Vec<f64> = trajectory.knot_times().iter().map(|&s| law.time_at(s)).collect();
+    Ok(Timed {
+        trajectory,
+        constant_time,
+        law,
+        samples,
+        knot_times,
+    })
+}
+
+/// The time-optimal law along `tr` and its samples, where it is faster than the constant
+/// scaling and feasible at every reported sample; `None` (and why, through `tracing`) where the
+/// constant scaling is reported instead.
+fn optimal_motion(input: &PlanInput, tr: &Trajectory, progress: &Progress) -> Result<Option<(TimeLaw, Vec<Sample>)>> {
+    let (machine, chain, opts) = (input.machine, &input.chain, &input.req.options);
+    let constant_time = tr.duration();
+    let limits = match opts.box_limits {
+        Some(b) => Limits::Box(b),
+        None => Limits::Hydraulic {
+            hyd: &machine.hydraulics,
+            chain,
+            tip: input.min_tip_margin.map(|m| (&machine.stability, m)),
+        },
+    };
+    // Plain boxes are the robotics planners' second-order problem: no continuity bound.
+    let jerk = match opts.jerk_limit {
+        _ if opts.box_limits.is_some() => None,
+        JerkLimit::Off => None,
+        JerkLimit::Value(v) => Some([v; 3]),
+        JerkLimit::Machine => Some(machine.joint_jerk_limit),
+    };
+    let found = optimal_law(chain, tr, &limits, opts, jerk, progress.cancel);
+    // A cancel during the timing ends the plan here too (the timing stopped short).
+    if progress.cancel.load(Ordering::Relaxed) {
+        return Err(Error::Cancelled);
+    }
+    Ok(match found {
+        Some((law, times)) if law.duration() <= constant_time => {
+            match feasible_samples(machine, chain, tr, law, times, opts.box_limits.is_none()) {
+                Some((law, samples)) if law.duration() <= constant_time => Some((law, samples)),
+                Some((law, _)) => {
+                    tracing::info!(
+                        optimal_s = law.duration(),
+                        constant_s = constant_time,
+                        "the optimal timing, made feasible at every reported sample, is no faster than \
+                         the constant scaling: the constant scaling is reported"
+                    );
+                    None
+                }
+                None => {
+                    tracing::info!(
+                        "the optimal timing leaves the limits at a reported sample beyond rounding: \
+                         the constant scaling is reported"
+                    );
+                    None
+                }
+            }
+        }
+        Some((law, _)) => {
+            tracing::info!(
+                optimal_s = law.duration(),
+                constant_s = constant_time,
+                jerk_bound = jerk.is_some(),
+                "the optimal timing is no faster than the constant scaling: the constant scaling is reported"
+            );
+            None
+        }
+        None => {
+            tracing::info!(
+                jerk_bound = jerk.is_some(),
+                "the time-optimal parameterization failed on this spline: the constant scaling is reported"
+            );
+            None
+        }
+    })
+}
+
 /// The times a law is reported at: `rows` evenly spaced from 0 to T, and every knot's time.
-fn reported_times(tr: &Trajectory, law: &TimeLaw, rows: usize) -> Vec<f64> {
+pub(super) fn reported_times(tr: &Trajectory, law: &TimeLaw, rows: usize) -> Vec<f64> {
     let t_end = law.duration();
     let mut t: Vec<f64> = (0..rows).map(|i| t_end * i as f64 / (rows - 1) as f64).collect();
     t.extend(tr.knot_times().iter().map(|&s| law.time_at(s)));
@@ -47,7 +163,7 @@ fn reported_times(tr: &Trajectory, law: &TimeLaw, rows: usize) -> Vec<f64> {
 /// The time-optimal law along `tr` (jerk-bounded when `jerk` is given), time-scaled exactly so
 /// that it is feasible at every reported time, with those times: ≥ `output_samples` evenly
 /// spaced, t = 0, every knot time and T among them. `None` when the parameterization fails.
-pub(super) fn optimal_law(
+fn optimal_law(
     chain: &Chain,
     tr: &Trajectory,
     limits: &Limits,
@@ -293,7 +409,7 @@ fn subdivided(grid: &[f64], parts: &[usize]) -> Vec<f64> {
 /// anew, not as the λ search's u-scaled ones) differ from those in the last bits. `None` when
 /// 1e-3 of slowing does not suffice (a real infeasibility, not rounding). With plain boxes
 /// (`circuit` false) the circuit is not what limits the motion and the samples are as evaluated.
-pub(super) fn feasible_samples(
+fn feasible_samples(
     machine: &Machine,
     chain: &Chain,
     tr: &Trajectory,
