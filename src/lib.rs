@@ -1,6 +1,7 @@
 //! Hydroplan, the app: the Bevy front end ([`app`], behind the default `gui` feature) and the
-//! headless command line ([`cli`]; `energy.rs` holds `study energy`) on top of the planner library `hydroplan-core`; the trainee
-//! [`records`] (SQLite) serve both.
+//! headless command line ([`cli`], one file per command family) on top of the planner library
+//! `hydroplan-core`; the trainee [`records`] (SQLite), the [`figure`]s and the display
+//! [`units`] and [`palette`] serve both.
 
 use std::path::{Path, PathBuf};
 
@@ -10,10 +11,10 @@ use hydroplan_core::Machine;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod cli;
-mod energy;
 pub mod figure;
+pub mod palette;
 pub mod records;
-pub mod simulate;
+pub mod units;
 
 /// The machine: from `dir` when given, else the one built into the program.
 pub fn load_machine(dir: Option<&Path>) -> anyhow::Result<Machine> {

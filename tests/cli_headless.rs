@@ -797,6 +797,33 @@ fn records_errors_name_the_trainee_or_the_file() {
     fails_with(&["records", "list", "--records", j], j);
 }
 
+/// Runs the binary with its stdout a pipe whose reader has gone, as `hydroplan … | head` leaves
+/// it once `head` has read its lines.
+fn into_a_closed_pipe(args: &[&str]) -> std::process::Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    bin().args(args).stdout(writer).output().unwrap()
+}
+
+#[test]
+fn a_closed_stdout_ends_a_command_quietly_with_exit_code_0() {
+    let file = tmp("records_pipe.sqlite");
+    let _ = std::fs::remove_file(&file);
+    seed_records(&file);
+    let f = file.to_str().unwrap();
+    for args in [
+        &["presets"][..],
+        &["records", "list", "--records", f],
+        &["plan", "example1_pick_and_place"],
+        &["plan", "example1_pick_and_place", "--csv", "/dev/stdout"],
+    ] {
+        let out = into_a_closed_pipe(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(stderr.is_empty(), "{args:?} wrote to stderr: {stderr}");
+    }
+}
+
 #[test]
 fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
     let (csv, json) = (tmp("sim.csv"), tmp("sim.json"));

@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use hydroplan::figure::{SIZE, palette};
-use plotters::style::RGBColor;
+use hydroplan::figure::SIZE;
+use hydroplan::palette::{self, Rgb};
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_hydroplan"));
@@ -67,13 +67,13 @@ fn decode(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
 }
 
 /// The share of pixels exactly of colour `c`.
-fn share(px: &[[u8; 3]], c: RGBColor) -> f64 {
+fn share(px: &[[u8; 3]], c: Rgb) -> f64 {
     px.iter().filter(|p| **p == [c.0, c.1, c.2]).count() as f64 / px.len() as f64
 }
 
 /// Draws `plot` to PNG and checks: the stated size, many colours (text, anti-aliased), and each
 /// of `colours` in at least `least` of the pixels.
-fn png_check(plot: &str, colours: &[(&str, RGBColor)], least: f64) {
+fn png_check(plot: &str, colours: &[(&str, Rgb)], least: f64) {
     let d = dir(&format!("png-{plot}"));
     let out = d.join(format!("{plot}.png"));
     let text = ok(&figure(plot, &out, &[]));
@@ -84,7 +84,7 @@ fn png_check(plot: &str, colours: &[(&str, RGBColor)], least: f64) {
     distinct.sort_unstable();
     distinct.dedup();
     assert!(distinct.len() >= 50, "{plot}: only {} colours", distinct.len());
-    let white = share(&px, RGBColor(255, 255, 255));
+    let white = share(&px, Rgb(255, 255, 255));
     assert!((0.3..0.98).contains(&white), "{plot}: {white:.3} of the pixels white");
     for (name, c) in colours {
         let s = share(&px, *c);
@@ -93,7 +93,7 @@ fn png_check(plot: &str, colours: &[(&str, RGBColor)], least: f64) {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-const JOINTS: [(&str, RGBColor); 3] = [
+const JOINTS: [(&str, Rgb); 3] = [
     ("swing", palette::JOINTS[0]),
     ("boom", palette::JOINTS[1]),
     ("stick", palette::JOINTS[2]),
@@ -175,14 +175,14 @@ fn svg(path: &Path) -> Svg {
     s
 }
 
-fn hex(c: RGBColor) -> String {
+fn hex(c: Rgb) -> String {
     format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
 }
 
 /// Draws `plot` to SVG and checks: it parses, has the figure's size, every one of `labels` is
 /// a text of it (or a gauge's name before its value, `name: value`), and each of `series` is
 /// drawn as a line of many points in its colour.
-fn svg_check(plot: &str, labels: &[&str], series: &[(&str, RGBColor)]) -> Svg {
+fn svg_check(plot: &str, labels: &[&str], series: &[(&str, Rgb)]) -> Svg {
     let d = dir(&format!("svg-{plot}"));
     let out = d.join(format!("{plot}.svg"));
     ok(&figure(plot, &out, &[]));

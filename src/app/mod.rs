@@ -48,7 +48,6 @@ pub mod teach;
 pub mod teleop;
 pub mod trainee;
 mod ui;
-pub mod units;
 
 /// How the window is opened.
 #[derive(Debug, Clone, Default)]
@@ -117,9 +116,6 @@ impl Notices {
         }
     }
 }
-
-/// One colour per joint, used by every plot and gauge: swing, boom, stick.
-pub const JOINT_COLORS: [[u8; 3]; 3] = [[70, 150, 255], [255, 150, 40], [80, 200, 90]];
 
 /// The logic of the app, windowless: machine, taught path, planning, playback, gauges.
 #[derive(Debug, Clone, Default)]

@@ -31,8 +31,9 @@ use super::simulation::{Simulation, SimulationCommand, SimulationStatus};
 use super::teach::Teach;
 use super::teleop::{ARRIVE_TOLERANCE_M, LeverPattern, Recording, Teleop, TeleopCommand};
 use super::trainee::{TraineeCommand, TraineeRecords};
-use super::units::{deg, lpm, mpa};
-use super::{JOINT_COLORS, MachineRes, Notices, PresetsDir};
+use super::{MachineRes, Notices, PresetsDir};
+use crate::palette::{self, Rgb};
+use crate::units::{deg, lpm, mpa};
 
 mod cell_panel;
 mod compare_panel;
@@ -64,19 +65,23 @@ use top_bar::*;
 use trainee_panel::*;
 
 const JOINTS: [&str; 3] = ["swing", "boom", "stick"];
-const AVAILABLE: Color32 = Color32::from_rgb(20, 20, 20);
+const AVAILABLE: Color32 = color32(palette::AVAILABLE);
 /// Line 2's demand (swing + stick) in the flow plot.
-const LINE2: Color32 = Color32::from_rgb(130, 60, 160);
+const LINE2: Color32 = color32(palette::LINE2);
 /// Clearance to the work cell in the factors plot.
-const CLEARANCE: Color32 = Color32::from_rgb(190, 70, 20);
-const BAD: Color32 = Color32::from_rgb(220, 40, 40);
-const WARN: Color32 = Color32::from_rgb(230, 140, 0);
+const CLEARANCE: Color32 = color32(palette::CLEARANCE);
+const BAD: Color32 = color32(palette::BAD);
+const WARN: Color32 = color32(palette::WARN);
 /// The tip-over margin's colour in the plots and the gauge.
-const TIP: Color32 = Color32::from_rgb(140, 60, 170);
+const TIP: Color32 = color32(palette::TIP);
+
+/// A palette colour as egui's.
+const fn color32(c: Rgb) -> Color32 {
+    Color32::from_rgb(c.0, c.1, c.2)
+}
 
 fn joint_color(j: usize) -> Color32 {
-    let [r, g, b] = JOINT_COLORS[j];
-    Color32::from_rgb(r, g, b)
+    color32(palette::JOINTS[j])
 }
 
 /// The panels' own edit buffers.

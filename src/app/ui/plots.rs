@@ -81,7 +81,7 @@ pub(super) fn key_ui(ui: &mut egui::Ui, entries: &[(&str, Color32, bool)]) -> f3
 }
 
 pub(super) fn cursor(t: f64) -> VLine {
-    VLine::new("", t).color(Color32::from_rgb(200, 0, 120)).width(1.5)
+    VLine::new("", t).color(color32(palette::CURSOR)).width(1.5)
 }
 
 /// θ, θ̇ or θ̈ of each joint over the motion, in the joint's colour.
@@ -160,9 +160,9 @@ pub(super) fn flow_plot_ui(ui: &mut egui::Ui, samples: &[Sample], t: f64, height
 }
 
 /// k1's colour in the factors plot.
-const K1: Color32 = Color32::from_rgb(40, 120, 220);
+const K1: Color32 = color32(palette::K1);
 /// k2's colour in the factors plot.
-const K2: Color32 = Color32::from_rgb(230, 130, 0);
+const K2: Color32 = color32(palette::K2);
 
 /// k1 (availability), k2 (priority) and k = k1 k2 over the motion (Fig. 4.20, 4.27).
 /// With the tip-over margin of each sample (1 = resultant through the footprint's centre, 0 = on
@@ -374,7 +374,7 @@ pub(super) fn payload_overlay_ui(ui: &mut egui::Ui, view: &View, t: f64, height:
                 );
                 pu.line(
                     Line::new(format!("P1+P2, {name} (MPa)"), PlotPoints::from(p))
-                        .color(Color32::from_rgb(190, 40, 40))
+                        .color(color32(palette::PRESSURE))
                         .style(style)
                         .width(2.0),
                 );

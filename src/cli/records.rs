@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use super::{Records, RunRecord, default_path};
+use crate::records::{Records, RunRecord, default_path};
 
 /// `records` subcommands.
 #[derive(Debug, Subcommand)]
-pub enum RecordsCommand {
+pub(super) enum RecordsCommand {
     /// Every stored run, oldest first.
     List(RecordsArgs),
     /// One trainee's runs, oldest first.
@@ -23,20 +23,20 @@ pub enum RecordsCommand {
 
 /// Where the records are and where the JSON goes.
 #[derive(Debug, Args)]
-pub struct RecordsArgs {
+pub(super) struct RecordsArgs {
     /// The records file (default: records.sqlite in the state folder, beside the autosaved path:
     /// $HYDROPLAN_STATE_DIR, else ~/.local/state/hydroplan).
     #[arg(long, value_name = "FILE")]
-    pub records: Option<PathBuf>,
+    records: Option<PathBuf>,
     /// Write the runs as JSON here: {"runs": [...]}, each with trainee, started_at (RFC 3339),
     /// preset, payload_kg, time_s, optimal_time_s, ratio, max_deviation_m, fence_breaches and more.
     #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
+    json: Option<PathBuf>,
 }
 
 /// Runs a `records` subcommand. A missing records file is an error, not an empty list: a
 /// mistyped `--records` must not look like a trainee with no runs, and a reader never creates one.
-pub fn run_records(cmd: RecordsCommand) -> Result<()> {
+pub(super) fn run_records(cmd: RecordsCommand) -> Result<()> {
     let (args, runs) = match cmd {
         RecordsCommand::List(args) => {
             let r = open(&args)?;
@@ -53,9 +53,9 @@ pub fn run_records(cmd: RecordsCommand) -> Result<()> {
         Some(file) => {
             let text = serde_json::to_string_pretty(&serde_json::json!({ "runs": runs }))?;
             std::fs::write(file, text + "\n").with_context(|| format!("cannot write {}", file.display()))?;
-            println!("wrote {} run(s) to {}", runs.len(), file.display());
+            outln!("wrote {} run(s) to {}", runs.len(), file.display())?;
         }
-        None => print!("{}", table(&runs)),
+        None => out!("{}", table(&runs))?,
     }
     Ok(())
 }

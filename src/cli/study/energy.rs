@@ -7,11 +7,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use hydroplan_core::planner::{EnergyStudyRow, study_energy};
 
-use crate::cli::{Files, PlanArgs, plan_from_args, plan_request};
+use crate::cli::plan_flags::{Files, PlanArgs, plan_from_args, plan_request};
 
 /// `study energy` arguments: every `plan` flag (its --json writes the study), and the stretches.
 #[derive(Debug, Args)]
-pub(crate) struct EnergyStudyArgs {
+pub(in crate::cli) struct EnergyStudyArgs {
     #[command(flatten)]
     plan: PlanArgs,
     /// Stretches σ of the minimum time (each at least 1).
@@ -20,7 +20,7 @@ pub(crate) struct EnergyStudyArgs {
 }
 
 /// Plans the preset as `plan` would, then the study at each stretch.
-pub(crate) fn study_energy_cmd(files: &Files, a: &EnergyStudyArgs) -> Result<()> {
+pub(super) fn study_energy_cmd(files: &Files, a: &EnergyStudyArgs) -> Result<()> {
     if let Some(s) = a.stretch.iter().find(|s| !(**s >= 1.0 && s.is_finite())) {
         bail!("--stretch {s}: every stretch must be a number of at least 1 (σ times the minimum time)");
     }
@@ -33,24 +33,39 @@ pub(crate) fn study_energy_cmd(files: &Files, a: &EnergyStudyArgs) -> Result<()>
     );
     let progress = |r: &EnergyStudyRow| eprintln!("  stretch {} done", r.stretch);
     let study = study_energy(&machine, &p, &a.stretch, &AtomicBool::new(false), &progress)?;
-    println!("{}", preset.name.clone().unwrap_or_else(|| a.plan.preset.clone()));
-    println!(
+    outln!("{}", preset.name.clone().unwrap_or_else(|| a.plan.preset.clone()))?;
+    outln!(
         "  payload {} kg, minimum time {:.3} s; least-energy graph {} grid points, {} edges",
-        p.payload_kg, study.minimum_time_s, study.grid_points, study.edges
-    );
-    println!(
+        p.payload_kg,
+        study.minimum_time_s,
+        study.grid_points,
+        study.edges
+    )?;
+    outln!(
         "{:>7} | {:>21} | {:>34} | {:>34}",
-        "", "", "uniform stretch", "least-energy timing"
-    );
-    println!(
+        "",
+        "",
+        "uniform stretch",
+        "least-energy timing"
+    )?;
+    outln!(
         "{:>7} | {:>9} | {:>9} | {:>9} | {:>8} | {:>12} | {:>9} | {:>9} | {:>8} | {:>12}",
-        "stretch", "T s", "T_le s", "E kJ", "fuel g", "open centre", "E kJ", "fuel g", "change", "open centre"
-    );
+        "stretch",
+        "T s",
+        "T_le s",
+        "E kJ",
+        "fuel g",
+        "open centre",
+        "E kJ",
+        "fuel g",
+        "change",
+        "open centre"
+    )?;
     let mut csv = String::from(
         "stretch,baseline_motion_time_s,motion_time_s,baseline_energy_kj,baseline_fuel_g,energy_kj,fuel_g,baseline_share_open_centre,share_open_centre\n",
     );
     for r in &study.rows {
-        println!(
+        outln!(
             "{:>7.3} | {:>9.3} | {:>9.3} | {:>9.1} | {:>8.1} | {:>10.1} % | {:>9.1} | {:>8.1} | {:>+6.1} % | {:>10.1} %",
             r.stretch,
             r.baseline_motion_time_s,
@@ -62,7 +77,7 @@ pub(crate) fn study_energy_cmd(files: &Files, a: &EnergyStudyArgs) -> Result<()>
             r.fuel_g,
             100.0 * (r.energy_kj / r.baseline_energy_kj - 1.0),
             100.0 * r.share_open_centre
-        );
+        )?;
         csv.push_str(&format!(
             "{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
             r.stretch,
@@ -78,12 +93,12 @@ pub(crate) fn study_energy_cmd(files: &Files, a: &EnergyStudyArgs) -> Result<()>
     }
     if let Some(path) = &a.plan.csv {
         std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display())?;
     }
     if let Some(path) = &a.plan.json {
         let text = serde_json::to_string_pretty(&study)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display())?;
     }
     Ok(())
 }

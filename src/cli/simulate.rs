@@ -8,11 +8,11 @@ use anyhow::{Context, Result};
 use clap::Args;
 use hydroplan_core::twin::{Feedback, Flight, fly};
 
-use crate::cli::{Files, PlanArgs, planned};
+use super::plan_flags::{Files, PlanArgs, planned};
 
 /// `simulate` arguments: `plan`'s, with --csv and --json for the simulation's output.
 #[derive(Debug, Args)]
-pub(crate) struct SimulateArgs {
+pub(super) struct SimulateArgs {
     /// How the spools are driven: none (the plan's open-loop voltages) or pi (plus a PI
     /// correction of each spool on its joint's angle, gains in the hydraulics file's [feedback]).
     #[arg(long, value_enum, default_value_t = FeedbackArg::None)]
@@ -118,7 +118,7 @@ pub fn to_json(flight: &Flight, fuel_g: f64, wall_ms: f64) -> serde_json::Value 
 }
 
 /// `hydroplan simulate`.
-pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
+pub(super) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
     let (machine, preset, p) = planned(files, &a.plan)?;
     let feedback = match a.feedback {
         FeedbackArg::None => Feedback::None,
@@ -129,25 +129,25 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
     let wall_ms = started.elapsed().as_secs_f64() * 1e3;
     let e = &flight.energy;
     let name = preset.name.clone().unwrap_or_else(|| a.plan.preset.clone());
-    println!("{name}");
-    println!(
+    outln!("{name}")?;
+    outln!(
         "  plan: {:.3} s, payload {} kg, {} timing; flown with feedback {}",
         p.duration(),
         p.payload_kg,
         p.timing.name(),
         feedback.name()
-    );
-    println!(
+    )?;
+    outln!(
         "  grapple deviation:  max {:.1} mm, rms {:.1} mm, at the end {:.1} mm",
         flight.max_deviation_m * 1e3,
         flight.rms_deviation_m * 1e3,
         flight.end_deviation_m * 1e3
-    );
-    println!(
+    )?;
+    outln!(
         "  highest pressure:   {:.2} MPa ({:+.2} MPa from its relief setting)",
         flight.max_pressure_pa / 1e6,
         flight.max_over_relief_pa / 1e6
-    );
+    )?;
     let share = |x: f64| {
         if e.pump_work_j > 0.0 {
             100.0 * x / e.pump_work_j
@@ -156,8 +156,8 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
         }
     };
     let fuel = flight.fuel_g(&machine.engine);
-    println!("  pump energy:        {:.1} kJ, fuel {fuel:.1} g", e.pump_work_j / 1e3);
-    println!(
+    outln!("  pump energy:        {:.1} kJ, fuel {fuel:.1} g", e.pump_work_j / 1e3)?;
+    outln!(
         "    lost in metering {:.1} kJ ({:.0} %), open centres {:.1} kJ ({:.0} %), relief {:.1} kJ ({:.0} %), return line {:.1} kJ ({:.0} %), damping {:.1} kJ ({:.0} %), make-up {:.2} kJ",
         e.metering_j / 1e3,
         share(e.metering_j),
@@ -170,8 +170,8 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
         e.damping_j / 1e3,
         share(e.damping_j),
         e.make_up_j / 1e3
-    );
-    println!(
+    )?;
+    outln!(
         "    stored: potential {:.1} kJ, kinetic {:.2} kJ, oil {:.2} kJ (balance residual {:.2e} of the pump work)",
         e.potential_j / 1e3,
         e.kinetic_j / 1e3,
@@ -181,17 +181,17 @@ pub(crate) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
         } else {
             0.0
         }
-    );
-    println!("  simulated in {wall_ms:.0} ms ({} solver steps)", flight.steps);
+    )?;
+    outln!("  simulated in {wall_ms:.0} ms ({} solver steps)", flight.steps)?;
     if let Some(path) = &a.plan.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         write_csv(&flight, std::io::BufWriter::new(f)).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("  wrote {} ({} rows)", path.display(), flight.samples.len());
+        outln!("  wrote {} ({} rows)", path.display(), flight.samples.len())?;
     }
     if let Some(path) = &a.plan.json {
         let text = serde_json::to_string_pretty(&to_json(&flight, fuel, wall_ms))?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("  wrote {}", path.display());
+        outln!("  wrote {}", path.display())?;
     }
     Ok(())
 }

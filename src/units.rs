@@ -1,4 +1,4 @@
-//! Display units: the core is SI (m, rad, m³/s, Pa); the screen shows deg, L/min, MPa.
+//! Display units: the core is SI (m, rad, m³/s, Pa); the app's panels and the figures show deg, L/min, MPa.
 
 /// m³/s → L/min.
 pub fn lpm(q_m3_s: f64) -> f64 {
