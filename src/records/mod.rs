@@ -60,11 +60,13 @@ impl Records {
 
 #[cfg(test)]
 mod tests {
+    use std::time::Duration;
+
+    use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
     use rusqlite::{Connection, params};
 
     use super::schema::MIGRATIONS;
     use super::*;
-    use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreOptions, score};
 
     fn fresh(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("hydroplan-records-{name}-{}", std::process::id()));
