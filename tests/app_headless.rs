@@ -564,7 +564,7 @@ fn dragging_a_knot_replans_live_and_the_final_plan_matches_the_final_path() {
         .world_mut()
         .query::<&PlanningTask>()
         .iter(app.world())
-        .filter(|t| !t.cancel.load(std::sync::atomic::Ordering::Relaxed))
+        .filter(|t| !t.is_cancelled())
         .count();
     assert_eq!(
         running, 1,
@@ -796,7 +796,7 @@ fn the_presets_knot_tolerance_reaches_the_planner_but_not_a_live_run() {
 #[test]
 #[allow(unsafe_code)]
 fn the_planner_runs_below_the_ui_thread_priority() {
-    use hydroplan::app::planning::PLANNER_NICE;
+    use hydroplan::app::job::JOB_NICE;
     use std::sync::Mutex;
     let dir = fresh_dir("nice");
     let mut app = app(Some(preset_path()), &dir);
@@ -814,7 +814,7 @@ fn the_planner_runs_below_the_ui_thread_priority() {
     send(&mut app, PlanCommand::Start);
     update_until(&mut app, "the recorded run", Duration::from_secs(60), |a| tasks(a) == 0);
     let (nice, name) = seen.lock().unwrap().clone().expect("the planner ran");
-    assert_eq!(nice, (ui + PLANNER_NICE).min(19), "planner thread nice {nice}, UI {ui}");
+    assert_eq!(nice, (ui + JOB_NICE).min(19), "planner thread nice {nice}, UI {ui}");
     assert_eq!(name.as_deref(), Some("hydroplan-planner"));
     assert_eq!(nice_here(), ui, "the UI thread keeps its priority");
 }
@@ -1008,4 +1008,73 @@ fn a_comparison_plans_the_path_at_another_payload_and_plays_in_sync() {
     }
     send(&mut app, CompareCommand::Clear);
     assert!(app.world().resource::<Comparison>().other.is_none());
+}
+
+/// The what-if evaluates the plan's timing on the circuit the plan was made for: with the
+/// cross-overs switched on in the options (the file has them off), the what-if at the plan's own
+/// payload gives back the plan's samples, and at another payload it is the core's evaluation on
+/// the switched circuit, not on the file's.
+#[test]
+fn the_what_if_evaluates_on_the_circuit_the_plan_was_made_for() {
+    let dir = fresh_dir("what-if-crossover");
+    let mut app = app(Some(preset_path()), &dir);
+    let file = Machine::bundled().unwrap();
+    let on = !file.hydraulics.crossover_on();
+    send(
+        &mut app,
+        PlanCommand::SetOptions(PlanOptions {
+            runs: 1,
+            max_evaluations: 30,
+            crossover: Some(on),
+            // The spline's own timing: its samples are the spline read at each segment's local
+            // time, which the what-if reads back at each sample's time.
+            timing: hydroplan_core::Timing::Constant,
+            ..PlanOptions::default()
+        }),
+    );
+    send(&mut app, PlanCommand::Start);
+    update_until(&mut app, "the plan", Duration::from_secs(300), |a| {
+        !a.world().resource::<Planner>().is_running()
+    });
+    let status = app.world().resource::<Planner>().status.clone();
+    assert!(matches!(status, PlanStatus::Finished { .. }), "{status:?}");
+    let active = app.world().resource::<ActivePlan>();
+    let plan = active.plan.clone().expect("a plan");
+    let plan_lambda = active.lambda;
+    assert_eq!(plan.options.crossover, Some(on));
+    let switched = file.with_crossover(on);
+
+    // At the plan's own payload: the plan's own samples and λ, to rounding.
+    send(&mut app, PlanCommand::WhatIf(Some(plan.payload_kg)));
+    let w = app.world().resource::<WhatIf>().current.clone().expect("a what-if");
+    assert_eq!(w.samples.len(), plan.samples().len());
+    for (a, b) in w.samples.iter().zip(plan.samples()) {
+        let (ha, hb) = (&a.hydraulics, &b.hydraulics);
+        let (qa, qb) = (ha.crossover.q, hb.crossover.q);
+        for (x, y) in [
+            (ha.k, hb.k),
+            (ha.p1, hb.p1),
+            (ha.p2, hb.p2),
+            (qa[0], qb[0]),
+            (qa[1], qb[1]),
+        ] {
+            assert_relative_eq!(x, y, max_relative = 1e-9, epsilon = 1e-12);
+        }
+    }
+    assert_relative_eq!(w.lambda, plan_lambda, max_relative = 1e-9);
+    // The file's circuit gives other figures for the same motion: the override matters here.
+    let on_file = plan.evaluate_with_payload(&file, plan.payload_kg);
+    assert!(
+        on_file
+            .iter()
+            .zip(&w.samples)
+            .any(|(a, b)| a.hydraulics != b.hydraulics),
+        "the cross-overs change nothing on this motion"
+    );
+
+    // At another payload: the core's evaluation on the switched circuit.
+    send(&mut app, PlanCommand::WhatIf(Some(5000.0)));
+    let w = app.world().resource::<WhatIf>().current.clone().expect("a what-if");
+    assert_eq!(w.samples, plan.evaluate_with_payload(&switched, 5000.0));
+    assert_ne!(w.samples, plan.evaluate_with_payload(&file, 5000.0));
 }

@@ -2,18 +2,17 @@
 //! at another payload, with the cross-overs the other way, or the operator's last recorded run),
 //! the other drawn as a ghost arm in sync with playback, its joint angles overlaid on the plots.
 
-use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use crossbeam_channel::Receiver;
-use hydroplan_core::{Joints, Knots, Plan, PlanRequest, Progress, RunSample};
+use hydroplan_core::{Error, Joints, Knots, Plan, PlanRequest, Progress, RunSample};
 
+use super::drawing::arm_points;
 use super::frames::bevy_from_base;
+use super::job::Job;
 use super::knots::TaughtPath;
-use super::planning::{Planner, lower_thread_priority};
+use super::planning::Planner;
 use super::playback::{MachinePose, Playback, PoseSource};
-use super::simulation::arm_points;
 use super::teleop::Teleop;
 use super::{AppSystems, MachineRes, Notices};
 
@@ -90,7 +89,7 @@ pub struct Comparison {
     pub running: bool,
     /// Why it could not be made.
     pub error: Option<String>,
-    task: Option<Receiver<Result<Plan, String>>>,
+    task: Option<Job<Result<Plan, Error>>>,
 }
 
 pub(super) fn plugin(app: &mut App) {
@@ -137,22 +136,13 @@ fn handle_commands(
                 req.options.crossover = Some(on);
             }
         }
-        let (tx, rx) = crossbeam_channel::bounded(1);
         let m = machine.0.clone();
-        let run = move || {
-            lower_thread_priority();
-            let outcome = match std::panic::catch_unwind(AssertUnwindSafe(|| {
-                hydroplan_core::plan(&m, &req, &Progress::none())
-            })) {
-                Ok(r) => r.map_err(|e| e.to_string()),
-                Err(_) => Err("planning the comparison stopped on an internal error".to_string()),
-            };
-            let _ = tx.send(outcome);
-        };
-        match std::thread::Builder::new().name("hydroplan-compare".into()).spawn(run) {
-            Ok(_) => {
+        match Job::spawn("hydroplan-compare", move |_| {
+            hydroplan_core::plan(&m, &req, &Progress::none())
+        }) {
+            Ok(job) => {
                 cmp.running = true;
-                cmp.task = Some(rx);
+                cmp.task = Some(job);
             }
             Err(e) => cmp.error = Some(format!("could not start planning the comparison: {e}")),
         }
@@ -160,10 +150,16 @@ fn handle_commands(
 }
 
 fn poll(mut cmp: ResMut<Comparison>, mut notices: ResMut<Notices>) {
-    let Some(outcome) = cmp.task.as_ref().and_then(|rx| rx.try_recv().ok()) else {
+    let Some(outcome) = cmp.task.as_ref().and_then(Job::poll) else {
         return;
     };
     cmp.task = None;
+    let outcome = match outcome {
+        Ok(r) => r.map_err(|e| e.to_string()),
+        Err(crash) => Err(format!(
+            "planning the comparison stopped on an internal error ({crash})"
+        )),
+    };
     cmp.running = false;
     match outcome {
         Ok(p) => {

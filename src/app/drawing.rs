@@ -1,5 +1,5 @@
 //! Drawing helpers: positions the app's rendering needs that the planner does not (the cylinders'
-//! pins), computed from the machine as the core loads it.
+//! pins, the joints of a ghost arm), computed from the machine as the core loads it.
 
 use hydroplan_core::{Joints, Machine};
 use nalgebra::{Point3, Vector3};
@@ -24,6 +24,21 @@ pub fn cylinder_pins(machine: &Machine, q: &Joints) -> [([f64; 3], [f64; 3]); 2]
         let rod = poses[joint] * Point3::from(plane(pr, j.axis));
         ([base.x, base.y, base.z], [rod.x, rod.y, rod.z])
     })
+}
+
+/// The joints' origins from the swing to the stick, then the grapple (m, base frame).
+pub fn arm_points(machine: &Machine, q: &Joints) -> Vec<[f64; 3]> {
+    let mut out: Vec<[f64; 3]> = machine
+        .chain
+        .world_from_moving(q)
+        .iter()
+        .map(|pose| {
+            let t = pose.translation.vector;
+            [t.x, t.y, t.z]
+        })
+        .collect();
+    out.push(machine.forward(q));
+    out
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ use hydroplan_core::teleop::TeleopStep;
 use hydroplan_core::{JointState, Machine, Sample};
 
 use super::controller::ControlMode;
+use super::evaluation::CrossoverMachine;
 use super::knots::TaughtPath;
 use super::planning::{ActivePlan, Planner, WhatIf};
 use super::playback::Playback;
@@ -112,15 +113,11 @@ struct GaugeSources<'w> {
     planner: Res<'w, Planner>,
 }
 
-/// The machine with the cross-over setting of the planning options, when that overrides the file.
-#[derive(Default)]
-struct CrossoverMachine(Option<(bool, Machine)>);
-
 fn update_gauges(
     sources: GaugeSources,
     machine: Res<MachineRes>,
     path: Res<TaughtPath>,
-    mut overridden: Local<CrossoverMachine>,
+    mut driven: Local<CrossoverMachine>,
     mut gauges: ResMut<Gauges>,
 ) {
     let GaugeSources {
@@ -137,17 +134,12 @@ fn update_gauges(
             .as_ref()
             .and_then(|tp| tp.last.as_ref().map(|step| (tp.t, step)))
             .map(|(t, step)| {
-                let file: &Machine = &machine.0;
-                let driven = match planner.options.crossover {
-                    Some(on) if on != file.hydraulics.crossover_on() => {
-                        if overridden.0.as_ref().is_none_or(|(o, _)| *o != on) {
-                            overridden.0 = Some((on, file.with_crossover(on)));
-                        }
-                        overridden.0.as_ref().map_or(file, |(_, m)| m)
-                    }
-                    _ => file,
-                };
-                let s = teleop_sample(driven, t, step, path.payload_kg);
+                let s = teleop_sample(
+                    driven.get(&machine.0, planner.options.crossover),
+                    t,
+                    step,
+                    path.payload_kg,
+                );
                 GaugeReading {
                     live: true,
                     ..GaugeReading::of(t, path.payload_kg, false, &s, f64::NAN)

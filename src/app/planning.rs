@@ -1,29 +1,25 @@
-//! Planning in the background: the core's `plan` on its own thread at a low OS priority (the UI
-//! and a software renderer keep the CPU while it runs), the outcome and the progress over a
-//! crossbeam channel drained every frame, cancellation by an `Arc<AtomicBool>` the simplex
-//! checks between evaluations, panics caught; the finished plan and the what-if evaluation
-//! (same timing, another payload, no re-plan; Figs. 4.23–4.29).
+//! Planning in the background: the core's `plan` as a [`Job`] (its own thread at a low OS
+//! priority, its progress drained every frame, cancelled by the flag the simplex checks between
+//! evaluations, a panic caught with its message); the finished plan and the what-if evaluation
+//! (same timing, another payload, no re-plan; Figs. 4.23–4.29), both on the circuit the plan was
+//! made for.
 //!
 //! Live re-planning: while a knot is dragged every new path revision is planned at once,
 //! warm-started from the last plan's intervals, the stale run cancelled; each plan that arrives
 //! during the drag is the [`LivePlan`] (its motion time and trail are shown at once), and the one
 //! for the final revision becomes the [`ActivePlan`] that playback follows when the drag ends.
 
-use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
-use crossbeam_channel::Receiver;
-use hydroplan_core::dynamics::Chain;
-use hydroplan_core::hydraulics::Hydraulics;
-use hydroplan_core::scaling::{Prepared, PreparedSample, cylinder_jacobians};
 use hydroplan_core::{
     Error, Intervals, Knots, Machine, Plan, PlanOptions, PlanRequest, Progress, ProgressEvent, Sample, Trajectory,
 };
 
+use super::evaluation::{one_shot_lambda, plan_machine};
+use super::job::{Crash, Job};
 use super::knots::{PathEdit, TaughtPath};
 use super::{AppSystems, MachineRes, Notices};
 
@@ -192,24 +188,11 @@ impl Default for LivePlan {
     }
 }
 
-/// How a planning task ended.
-#[derive(Debug)]
-// One value per plan through a channel: boxing the plan would buy nothing.
-#[allow(clippy::large_enum_variant)]
-pub enum TaskOutcome {
-    /// The core answered.
-    Done(Result<Plan, Error>),
-    /// The planner panicked; the panic message.
-    Panicked(String),
-}
-
 /// A planning run in progress.
 #[derive(Component)]
 pub struct PlanningTask {
-    outcome: Receiver<TaskOutcome>,
-    /// Set to stop the run.
-    pub cancel: Arc<AtomicBool>,
-    progress: Receiver<ProgressEvent>,
+    /// The run: the core's answer, its progress, its cancel flag.
+    job: Job<Result<Plan, Error>, ProgressEvent>,
     /// Path revision being planned.
     pub revision: u64,
     /// Started by a drag (live re-planning) rather than by Plan.
@@ -218,6 +201,13 @@ pub struct PlanningTask {
     /// refusal's sentence.
     pub collision_preview: Option<String>,
     started: Instant,
+}
+
+impl PlanningTask {
+    /// Whether the run was asked to stop.
+    pub fn is_cancelled(&self) -> bool {
+        self.job.is_cancelled()
+    }
 }
 
 pub(super) fn plugin(app: &mut App) {
@@ -330,7 +320,7 @@ fn handle_commands(
 /// Asks every running planning task to stop.
 fn cancel_all(tasks: &Query<&PlanningTask>) {
     for t in tasks {
-        t.cancel.store(true, Ordering::Relaxed);
+        t.job.cancel();
     }
 }
 
@@ -373,65 +363,26 @@ fn spawn_plan(
 
 /// A task planning `req`, made for the path as it is.
 fn planning_task(path: &TaughtPath, req: PlanRequest, machine: &MachineRes, planner_fn: &PlannerFn) -> PlanningTask {
-    let (tx, rx) = crossbeam_channel::unbounded();
-    let cancel = Arc::new(AtomicBool::new(false));
-    let (machine, f, flag) = (machine.0.clone(), planner_fn.0.clone(), cancel.clone());
-    let (done_tx, done_rx) = crossbeam_channel::bounded(1);
-    let run = move || {
-        lower_thread_priority();
-        let on_event = move |e: &ProgressEvent| {
-            // The receiver is gone only when the app stopped caring about this run.
-            let _ = tx.send(*e);
-        };
+    let (machine, f) = (machine.0.clone(), planner_fn.0.clone());
+    let job = Job::spawn("hydroplan-planner", move |cx| {
+        let on_event = |e: &ProgressEvent| cx.report(*e);
         let progress = Progress {
-            cancel: &flag,
+            cancel: cx.cancel_flag(),
             on_event: &on_event,
         };
-        let outcome = match std::panic::catch_unwind(AssertUnwindSafe(|| f(&machine, &req, &progress))) {
-            Ok(r) => TaskOutcome::Done(r),
-            Err(payload) => TaskOutcome::Panicked(panic_message(payload.as_ref())),
-        };
-        let _ = done_tx.send(outcome);
-    };
-    if let Err(e) = std::thread::Builder::new().name("hydroplan-planner".into()).spawn(run) {
-        // Dropping `run` dropped its sender: the poll below reports it like a crash.
+        f(&machine, &req, &progress)
+    })
+    .unwrap_or_else(|e| {
+        // The poll reports a job that never started like a crash.
         error!("could not start a planner thread: {e}");
-    }
+        Job::abandoned()
+    });
     PlanningTask {
-        outcome: done_rx,
-        cancel,
-        progress: rx,
+        job,
         revision: path.revision,
         live: false,
         collision_preview: None,
         started: Instant::now(),
-    }
-}
-
-/// The OS priority of a planner thread: nice 10, so the UI thread and a software renderer's
-/// threads (llvmpipe renders on the CPU) run first on a machine with few cores. On Linux a nice
-/// value belongs to the calling thread (setpriority(2), PRIO_PROCESS with id 0); elsewhere the
-/// thread keeps its priority.
-pub const PLANNER_NICE: i32 = 10;
-
-// The one unsafe call of the app (its test reads the value back the same way): a libc function
-// with no safe wrapper in our dependencies.
-#[allow(unsafe_code)]
-pub(super) fn lower_thread_priority() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: setpriority only reads its arguments; on failure the thread keeps its priority.
-    unsafe {
-        libc::setpriority(libc::PRIO_PROCESS, 0, PLANNER_NICE);
-    }
-}
-
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".into()
     }
 }
 
@@ -440,8 +391,8 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 fn cancel_stale(path: Res<TaughtPath>, tasks: Query<&PlanningTask>, mut planner: ResMut<Planner>, live: Res<LivePlan>) {
     let replaced = live.enabled && path.is_dragging();
     for t in &tasks {
-        if t.revision != path.revision && !t.cancel.load(Ordering::Relaxed) {
-            t.cancel.store(true, Ordering::Relaxed);
+        if t.revision != path.revision && !t.is_cancelled() {
+            t.job.cancel();
             if planner.status == (PlanStatus::Running { revision: t.revision }) && !replaced {
                 planner.status =
                     PlanStatus::Cancelled("the path or payload was edited while planning; press Plan again".into());
@@ -531,23 +482,19 @@ fn poll_tasks(
     } = source;
     for (entity, t) in &tasks {
         let current = planner.status == PlanStatus::Running { revision: t.revision }
-            && !t.cancel.load(Ordering::Relaxed)
+            && !t.is_cancelled()
             && t.collision_preview.is_none();
-        let events: Vec<ProgressEvent> = t.progress.try_iter().collect();
+        let events: Vec<ProgressEvent> = t.job.progress().collect();
         if current {
             planner.progress.extend(events);
         }
-        let outcome = match t.outcome.try_recv() {
-            Ok(o) => o,
-            Err(crossbeam_channel::TryRecvError::Empty) => continue,
-            Err(crossbeam_channel::TryRecvError::Disconnected) => {
-                TaskOutcome::Panicked("the planner thread ended without an answer".into())
-            }
+        let Some(outcome) = t.job.poll() else {
+            continue;
         };
         commands.entity(entity).despawn();
         // The refused motion of a colliding path arrives: shown if the path is still as it was.
         if let Some(why) = &t.collision_preview {
-            if let TaskOutcome::Done(Ok(mut plan)) = outcome
+            if let Ok(Ok(mut plan)) = outcome
                 && t.revision == path.revision
                 && planner.status == PlanStatus::Failed(why.clone())
             {
@@ -563,7 +510,7 @@ fn poll_tasks(
         }
         // A live run that finished before it was cancelled still shows its revision during the drag.
         if t.live
-            && let TaskOutcome::Done(Ok(plan)) = &outcome
+            && let Ok(Ok(plan)) = &outcome
             && path.is_dragging()
             && live.plan.as_ref().is_none_or(|(_, r)| *r < t.revision)
         {
@@ -580,7 +527,7 @@ fn poll_tasks(
             continue;
         }
         match outcome {
-            TaskOutcome::Done(Ok(plan)) => {
+            Ok(Ok(plan)) => {
                 let plan = Arc::new(plan);
                 if t.live {
                     live.arrived += 1;
@@ -600,8 +547,8 @@ fn poll_tasks(
                     .map(|w| what_if_of(&machine, &plan, w.payload_kg));
                 *active = active_plan_of(&machine, plan, t.revision);
             }
-            TaskOutcome::Done(Err(Error::Cancelled)) => planner.status = PlanStatus::Cancelled("cancelled".into()),
-            TaskOutcome::Done(Err(e @ Error::Collision { .. })) => {
+            Ok(Err(Error::Cancelled)) => planner.status = PlanStatus::Cancelled("cancelled".into()),
+            Ok(Err(e @ Error::Collision { .. })) => {
                 let why = e.to_string();
                 planner.status = PlanStatus::Failed(why.clone());
                 // The same path without the work cell: the motion that was refused, to scrub to
@@ -621,8 +568,12 @@ fn poll_tasks(
                     });
                 }
             }
-            TaskOutcome::Done(Err(e)) => planner.status = PlanStatus::Failed(e.to_string()),
-            TaskOutcome::Panicked(msg) => {
+            Ok(Err(e)) => planner.status = PlanStatus::Failed(e.to_string()),
+            Err(crash) => {
+                let msg = match crash {
+                    Crash::Panicked(msg) => msg,
+                    Crash::NoAnswer => "the planner thread ended without an answer".into(),
+                };
                 let text = format!("the planner crashed ({msg}); the path is kept, please report this");
                 notices.push(text.clone());
                 planner.status = PlanStatus::Failed(text);
@@ -634,24 +585,18 @@ fn poll_tasks(
 /// Samples per spline segment of a replayed demonstration.
 const DEMO_SAMPLES_PER_SEGMENT: usize = 32;
 
-/// Samples per segment of a plan's reported grid.
-pub fn per_segment(plan: &Plan) -> usize {
-    let segs = plan.intervals().len().max(1);
-    (plan.samples().len().saturating_sub(1) / segs).max(1)
-}
-
+/// The plan shown, with its unloaded comparison and its λ, each on the circuit it was made for.
 fn active_plan_of(machine: &Machine, plan: Arc<Plan>, revision: u64) -> ActivePlan {
+    let circuit = plan_machine(machine, &plan);
     let unloaded = if plan.payload_kg > 0.0 {
-        plan.evaluate_with_payload(machine, 0.0)
+        plan.evaluate_with_payload(&circuit, 0.0)
     } else {
         Vec::new()
     };
     let unscaled = Some(Trajectory::new(&plan.knots_joint, &plan.v0_lower_bound));
-    // The circuit the plan was made for: its options' cross-over setting overrides the file's.
-    let crossover = plan.options.crossover.map(|on| machine.hydraulics.with_crossover(on));
     let lambda = one_shot_lambda(
         &machine.chain_with_payload(plan.payload_kg),
-        crossover.as_ref().unwrap_or(&machine.hydraulics),
+        &circuit.hydraulics,
         plan.samples(),
     );
     ActivePlan {
@@ -665,13 +610,15 @@ fn active_plan_of(machine: &Machine, plan: Arc<Plan>, revision: u64) -> ActivePl
     }
 }
 
-/// The plan's timing (as reported: the optimal one when planned so) evaluated with `payload_kg`.
+/// The plan's timing (as reported: the optimal one when planned so) evaluated with `payload_kg`
+/// on the circuit the plan was made for (its cross-over setting, not only the file's).
 pub fn what_if_of(machine: &Machine, plan: &Plan, payload_kg: f64) -> WhatIfResult {
-    let samples = plan.evaluate_with_payload(machine, payload_kg);
+    let circuit = plan_machine(machine, plan);
+    let samples = plan.evaluate_with_payload(&circuit, payload_kg);
     let min_k = samples.iter().map(|s| s.hydraulics.k).fold(f64::INFINITY, f64::min);
     let lambda = one_shot_lambda(
         &machine.chain_with_payload(payload_kg.max(0.0)),
-        &machine.hydraulics,
+        &circuit.hydraulics,
         &samples,
     );
     WhatIfResult {
@@ -680,19 +627,6 @@ pub fn what_if_of(machine: &Machine, plan: &Plan, payload_kg: f64) -> WhatIfResu
         min_k,
         lambda,
     }
-}
-
-/// The thesis's one-shot λ = 1 / min k(t) of a motion given by its samples (Fig. 3.26), through
-/// the core's [`Prepared::one_shot_lambda`] (k capped at 1; ∞ where some k is 0): the samples'
-/// states taken as one segment at their own times.
-fn one_shot_lambda(chain: &Chain, hyd: &Hydraulics, samples: &[Sample]) -> f64 {
-    let prepared = Prepared {
-        samples: samples
-            .iter()
-            .map(|s| PreparedSample::of_state(chain, 0, s.t, s.state, cylinder_jacobians(hyd, &s.state)))
-            .collect(),
-    };
-    prepared.one_shot_lambda(hyd)
 }
 
 /// Keeps the what-if in step with the plan (dropped when the plan is gone).

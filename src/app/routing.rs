@@ -1,22 +1,22 @@
 //! Find route: the core's route search ([`hydroplan_core::route()`]) from the taught path's
-//! first knot to its last through the work cell, on a background thread, as planning runs. The
+//! first knot to its last through the work cell, as a background [`Job`] like planning. The
 //! candidates it tries are kept as they come (the scene draws them faintly, the best in bold),
 //! with the best time and the bound. Accept replaces the taught path by the route's knots (one
 //! undo step) and plans it; reject keeps the taught path. A route on show is
 //! searched again when the cell changes (an obstacle dragged, added or removed), once the drag
 //! has ended.
 
-use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy::prelude::*;
-use crossbeam_channel::Receiver;
-use hydroplan_core::{Joints, Knots, Machine, PlanRequest, Route, RouteEvent, RouteProgress, RouteRequest, Scene};
+use hydroplan_core::{
+    Error, Joints, Knots, Machine, PlanRequest, Route, RouteEvent, RouteProgress, RouteRequest, Scene,
+};
 
 use super::frames::bevy_from_base;
+use super::job::Job;
 use super::knots::{PathEdit, TaughtPath};
-use super::planning::{PlanCommand, Planner, lower_thread_priority};
+use super::planning::{PlanCommand, Planner};
 use super::{AppSystems, MachineRes, Notices};
 
 /// Points drawn per straight joint-space segment of a candidate (its grapple path).
@@ -71,13 +71,7 @@ pub struct RouteSearch {
     pub bound_s: f64,
     /// The cell the route was searched in: a different one starts the search again.
     scene: Option<Scene>,
-    task: Option<RouteTask>,
-}
-
-struct RouteTask {
-    events: Receiver<RouteEvent>,
-    done: Receiver<Result<Route, String>>,
-    cancel: Arc<AtomicBool>,
+    task: Option<Job<Result<Route, Error>, RouteEvent>>,
 }
 
 impl RouteSearch {
@@ -88,7 +82,7 @@ impl RouteSearch {
 
     fn stop(&mut self) {
         if let Some(t) = self.task.take() {
-            t.cancel.store(true, Ordering::Relaxed);
+            t.cancel();
         }
     }
 
@@ -110,34 +104,24 @@ impl RouteSearch {
             },
             true,
         );
-        let (tx, events) = crossbeam_channel::unbounded();
-        let (done_tx, done) = crossbeam_channel::bounded(1);
-        let cancel = Arc::new(AtomicBool::new(false));
-        let (flag, machine) = (cancel.clone(), machine.clone());
-        let run = move || {
-            lower_thread_priority();
-            let on_event = move |e: &RouteEvent| {
-                let _ = tx.send(e.clone());
-            };
+        let machine = machine.clone();
+        let job = Job::spawn("hydroplan-route", move |cx| {
+            let on_event = |e: &RouteEvent| cx.report(e.clone());
             let progress = RouteProgress {
-                cancel: &flag,
+                cancel: cx.cancel_flag(),
                 on_event: &on_event,
             };
-            let outcome =
-                match std::panic::catch_unwind(AssertUnwindSafe(|| hydroplan_core::route(&machine, &req, &progress))) {
-                    Ok(r) => r.map_err(|e| e.to_string()),
-                    Err(_) => Err("the route search stopped on an internal error".to_string()),
-                };
-            let _ = done_tx.send(outcome);
-        };
-        if let Err(e) = std::thread::Builder::new().name("hydroplan-route".into()).spawn(run) {
-            self.status = RouteStatus::Failed(format!("could not start the route search: {e}"));
-            return;
+            hydroplan_core::route(&machine, &req, &progress)
+        });
+        match job {
+            Ok(job) => {
+                self.status = RouteStatus::Running;
+                self.best_time_s = f64::INFINITY;
+                self.scene = Some(path.scene.clone());
+                self.task = Some(job);
+            }
+            Err(e) => self.status = RouteStatus::Failed(format!("could not start the route search: {e}")),
         }
-        self.status = RouteStatus::Running;
-        self.best_time_s = f64::INFINITY;
-        self.scene = Some(path.scene.clone());
-        self.task = Some(RouteTask { events, done, cancel });
     }
 }
 
@@ -199,8 +183,11 @@ fn poll_route(mut search: ResMut<RouteSearch>, machine: Res<MachineRes>, mut not
     let Some(task) = search.task.as_ref() else {
         return;
     };
-    let events: Vec<RouteEvent> = task.events.try_iter().collect();
-    let done = task.done.try_recv().ok();
+    let events: Vec<RouteEvent> = task.progress().collect();
+    let done = task.poll().map(|outcome| match outcome {
+        Ok(r) => r.map_err(|e| e.to_string()),
+        Err(crash) => Err(format!("the route search stopped on an internal error ({crash})")),
+    });
     for e in events {
         let candidate = Candidate {
             points: grapple_points(&machine.0, &e.knots),

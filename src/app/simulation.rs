@@ -1,20 +1,20 @@
 //! The dynamic twin in the app: switched on, the active plan is flown through the core's dynamic
-//! model ([`hydroplan_core::twin::fly`]) on a background thread whenever the plan changes; the
+//! model ([`hydroplan_core::twin::fly`]) as a background [`Job`] whenever the plan changes; the
 //! simulated machine is drawn as a ghost beside the planned one at the playback time, and the
 //! panel shows the grapple's deviation, its trace, and the energy and fuel of the plan (the
 //! steady-state estimate, always), of the flight, and of the operator's last recorded run.
 
-use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 
 use bevy::prelude::*;
-use crossbeam_channel::Receiver;
 use hydroplan_core::energy::{PlanEnergy, plan_energy};
 use hydroplan_core::twin::{Feedback, Flight, FlightSample, fly};
-use hydroplan_core::{Joints, Machine, Plan};
+use hydroplan_core::{Error, Machine, Plan};
 
+use super::drawing::arm_points;
 use super::frames::bevy_from_base;
-use super::planning::{ActivePlan, lower_thread_priority};
+use super::job::Job;
+use super::planning::ActivePlan;
 use super::playback::{MachinePose, Playback, PoseSource};
 use super::{AppSystems, MachineRes, Notices};
 
@@ -56,7 +56,7 @@ pub struct Simulation {
     energy_of: Option<Arc<Plan>>,
     /// The plan flown (or being flown), with its feedback.
     flown: Option<(Arc<Plan>, Feedback)>,
-    task: Option<Receiver<Result<Flight, String>>>,
+    task: Option<Job<Result<Flight, Error>>>,
 }
 
 impl Simulation {
@@ -70,22 +70,14 @@ impl Simulation {
     }
 
     fn start(&mut self, plan: Arc<Plan>, machine: Arc<Machine>) {
-        let (tx, rx) = crossbeam_channel::bounded(1);
         let feedback = self.feedback;
         let flying = plan.clone();
-        let run = move || {
-            lower_thread_priority();
-            let outcome = match std::panic::catch_unwind(AssertUnwindSafe(|| fly(&machine, &flying, feedback))) {
-                Ok(r) => r.map_err(|e| e.to_string()),
-                Err(_) => Err("the simulation stopped on an internal error".to_string()),
-            };
-            let _ = tx.send(outcome);
-        };
+        let job = Job::spawn("hydroplan-twin", move |_| fly(&machine, &flying, feedback));
         self.flown = Some((plan, feedback));
-        match std::thread::Builder::new().name("hydroplan-twin".into()).spawn(run) {
-            Ok(_) => {
+        match job {
+            Ok(job) => {
                 self.status = SimulationStatus::Running;
-                self.task = Some(rx);
+                self.task = Some(job);
             }
             Err(e) => self.status = SimulationStatus::Failed(format!("could not start the simulation: {e}")),
         }
@@ -143,10 +135,14 @@ fn follow_plan(mut sim: ResMut<Simulation>, active: Res<ActivePlan>, machine: Re
 }
 
 fn poll_flight(mut sim: ResMut<Simulation>, mut notices: ResMut<Notices>) {
-    let Some(outcome) = sim.task.as_ref().and_then(|rx| rx.try_recv().ok()) else {
+    let Some(outcome) = sim.task.as_ref().and_then(Job::poll) else {
         return;
     };
     sim.task = None;
+    let outcome = match outcome {
+        Ok(r) => r.map_err(|e| e.to_string()),
+        Err(crash) => Err(format!("the simulation stopped on an internal error ({crash})")),
+    };
     sim.status = match outcome {
         Ok(f) => {
             notices.push(format!(
@@ -209,19 +205,4 @@ fn draw_ghost(
         bevy_from_base(s.planned_xyz),
         Color::srgb(0.85, 0.1, 0.1),
     );
-}
-
-/// The joints' origins from the swing to the stick, then the grapple (m, base frame).
-pub(super) fn arm_points(machine: &Machine, q: &Joints) -> Vec<[f64; 3]> {
-    let mut out: Vec<[f64; 3]> = machine
-        .chain
-        .world_from_moving(q)
-        .iter()
-        .map(|pose| {
-            let t = pose.translation.vector;
-            [t.x, t.y, t.z]
-        })
-        .collect();
-    out.push(machine.forward(q));
-    out
 }

@@ -8,13 +8,13 @@
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use hydroplan_core::dynamics::Chain;
-use hydroplan_core::hydraulics::Hydraulics;
 use hydroplan_core::path::distance;
 use hydroplan_core::spline::JointState;
 use hydroplan_core::teleop::{TeleopState, TeleopStep, teleop_step};
 use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
 
 use super::controller::{ControlMode, ControllerFrame, ControllerRead, OperatorInput, Press};
+use super::evaluation::CrossoverMachine;
 use super::fences::ActiveFences;
 use super::knots::TaughtPath;
 use super::planning::{ActivePlan, Planner};
@@ -237,7 +237,7 @@ struct DriveContext<'w> {
 #[derive(Default)]
 struct DriveCache {
     chain: Option<(f64, Chain)>,
-    circuit: Option<(Option<bool>, Hydraulics)>,
+    circuit: CrossoverMachine,
 }
 
 fn drive(
@@ -277,19 +277,7 @@ fn drive(
     }
     let Some((_, chain)) = chain.as_ref() else { return };
     // The circuit as the planning options say: the cross-overs on or off overrides the file.
-    let over = planner.options.crossover;
-    if circuit.as_ref().is_none_or(|(o, _)| *o != over) {
-        *circuit = Some((
-            over,
-            over.map_or_else(
-                || machine.hydraulics.clone(),
-                |on| machine.hydraulics.with_crossover(on),
-            ),
-        ));
-    }
-    let Some((_, hydraulics)) = circuit.as_ref() else {
-        return;
-    };
+    let hydraulics = &circuit.get(&machine.0, planner.options.crossover).hydraulics;
     let sticks = teleop.pattern.spools(&input);
     let levers: [f64; 3] = std::array::from_fn(|j| (sticks[j] + teleop.panel_levers[j]).clamp(-1.0, 1.0));
     // Within the fences: the valves deliver less near one and nothing towards it at it.

@@ -2,9 +2,13 @@
 //! every obstacle's position and size (each change a [`PathEdit::SetObstacle`], undoable; a
 //! size the core refuses is reported and the obstacle stays as it was).
 
+use bevy_egui::egui::{self, RichText};
 use hydroplan_core::Obstacle;
 
-use super::*;
+use crate::app::knots::PathEdit;
+use crate::app::planning::PlanCommand;
+
+use super::{Out, View};
 
 /// Where a new obstacle appears: in front of the machine, on the ground (m, base frame).
 const NEW_BOX_CENTER_M: [f64; 3] = [6.0, 0.0, -1.5];

@@ -2,7 +2,14 @@
 //! the cross-overs the other way, or with the operator's last run; the other is drawn as a blue
 //! ghost in sync with playback and overlaid on the last plot ("comparison").
 
-use super::*;
+use bevy_egui::egui::{self, Color32};
+use egui_plot::{Line, LineStyle, Plot, PlotPoints};
+
+use crate::app::comparison::{CompareCommand, CompareWith};
+use crate::app::units::deg;
+
+use super::plots::{cursor, key_ui};
+use super::{BAD, JOINTS, Out, View, joint_color};
 
 pub(super) fn compare_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
     ui.heading("Compare");

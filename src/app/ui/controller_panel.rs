@@ -1,6 +1,12 @@
 //! The control-mode panel: mode, gamepads, the bindings of the mode, teach and teleop read-outs.
 
-use super::*;
+use bevy_egui::egui::{self, RichText};
+
+use crate::app::controller::{ControlMode, SetMode};
+use crate::app::teleop::{ARRIVE_TOLERANCE_M, LeverPattern, Recording, TeleopCommand};
+use crate::app::units::deg;
+
+use super::{BAD, JOINTS, Out, View, WARN, joint_color};
 
 /// Mode, gamepads, the bindings of the mode, and teach or teleop read-outs.
 pub(super) fn controller_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {

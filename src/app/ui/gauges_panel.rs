@@ -1,6 +1,16 @@
 //! The gauges panel: pump flows against demand, pressures, the pump curve, k1/k2/k, spools, what-if.
 
-use super::*;
+use bevy_egui::egui::{self, Color32, RichText};
+use egui_plot::{Line, Plot, PlotPoints, Points};
+use hydroplan_core::Sample;
+
+use crate::app::gauges::GaugeReading;
+use crate::app::knots::PathEdit;
+use crate::app::planning::PlanCommand;
+use crate::app::units::{lpm, mpa};
+
+use super::plots::legend;
+use super::{AVAILABLE, BAD, JOINTS, Out, TIP, UiState, View, WARN, joint_color};
 
 pub(super) fn gauges_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiState) {
     let Some(g) = &view.gauges.reading else {

@@ -1,7 +1,14 @@
 //! Drawn over the 3D view: knot indices, the refusal reason at a refused knot, the big
 //! time and k for the back of the room, and the mouse hints.
 
-use super::*;
+use bevy::prelude::{Camera, GlobalTransform, Query, Vec3};
+use bevy_egui::egui::{self, Color32};
+
+use crate::app::controller::ControlMode;
+use crate::app::frames::bevy_from_base;
+use crate::app::markers::KnotMarker;
+
+use super::{BAD, View, WARN};
 
 /// Knot indices beside the spheres, and the refusal reason at a refused knot.
 pub(super) fn knot_labels(

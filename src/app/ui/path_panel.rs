@@ -1,6 +1,15 @@
 //! The path panel: presets, file, payload, re-sample, undo/redo and the knot table.
 
-use super::*;
+use bevy_egui::egui::{self, RichText};
+use hydroplan_core::Preset;
+
+use crate::app::Notices;
+use crate::app::knots::{PathEdit, RESAMPLE_RANGE, TaughtPath};
+use crate::app::planning::PlanCommand;
+use crate::app::playback::PlaybackCommand;
+use crate::app::units::deg;
+
+use super::{BAD, Out, UiState, View, WARN};
 
 pub(super) fn path_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiState, notices: &mut Notices) {
     let path = &view.path;

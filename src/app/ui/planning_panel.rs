@@ -1,6 +1,16 @@
 //! The planning panel: options, progress, the convergence plot and the exports.
 
-use super::*;
+use std::path::PathBuf;
+
+use bevy_egui::egui::{self, Color32};
+use egui_plot::{Line, Plot, PlotPoints};
+use hydroplan_core::{LambdaMethod, Plan, PlanOptions, export};
+
+use crate::app::Notices;
+use crate::app::planning::{LiveCommand, PlanCommand};
+
+use super::plots::legend;
+use super::{Out, UiState, View};
 
 pub(super) fn planning_panel(
     ui: &mut egui::Ui,

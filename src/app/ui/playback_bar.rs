@@ -1,6 +1,10 @@
 //! The playback bar: play/pause, the time slider and the speed.
 
-use super::*;
+use bevy_egui::egui::{self, RichText};
+
+use crate::app::playback::{PlaybackCommand, SPEED_RANGE};
+
+use super::{Out, View};
 
 pub(super) fn playback_bar(ui: &mut egui::Ui, view: &View, out: &mut Out) {
     let duration = view.active.plan.as_ref().map_or(0.0, |p| p.duration());

@@ -1,6 +1,13 @@
 //! The plots under the 3D view (egui_plot), with a cursor at the playback time.
 
-use super::*;
+use bevy_egui::egui::{self, Color32, RichText};
+use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, VLine};
+use hydroplan_core::{Sample, Trajectory};
+
+use crate::app::units::{deg, lpm, mpa};
+
+use super::compare_panel::comparison_overlay_ui;
+use super::{AVAILABLE, CLEARANCE, JOINTS, LINE2, TIP, UiState, View, joint_color};
 
 /// The samples the gauges and plots show: the what-if's when one is on, else the plan's.
 pub(super) fn shown_samples<'a>(view: &'a View) -> &'a [Sample] {

@@ -1,7 +1,12 @@
 //! Presentation mode (F11), for a projector: large type in high contrast, the 3D view and two
 //! chosen plots, the playback bar; the editing panels are put away until F11 again.
 
-use super::*;
+use bevy_egui::egui::{self, Color32, RichText};
+
+use super::playback_bar::playback_bar;
+use super::plots::{flow_plot_ui, joint_plot_ui, k_plot_ui, scaling_overlay_ui, shown_samples};
+use super::top_bar::top_bar_ui;
+use super::{Out, UiState, View};
 
 /// The plots presentation mode can show.
 pub(super) const PRESENTABLE: [&str; 4] = [

@@ -1,7 +1,11 @@
 //! The route panel: Find route, the search's progress (candidates, best time, bound), and accept
 //! or reject the route found.
 
-use super::*;
+use bevy_egui::egui::{self, RichText};
+
+use crate::app::routing::{RouteCommand, RouteStatus};
+
+use super::{BAD, Out, View};
 
 pub(super) fn route_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
     ui.heading("Route");

@@ -2,9 +2,15 @@
 //! now (mm) and its trace over the motion, and the energy and fuel of the plan, of the
 //! simulated flight and of the operator's last recorded run.
 
+use bevy_egui::egui::{self, Color32, RichText};
+use egui_plot::{Line, Plot, PlotPoints, VLine};
 use hydroplan_core::twin::Feedback;
 
-use super::*;
+use crate::app::simulation::{SimulationCommand, SimulationStatus};
+use crate::app::teleop::Recording;
+use crate::app::units::mpa;
+
+use super::{BAD, Out, View};
 
 /// Deviation above which the gauge warns (mm): a grapple this far off misses a truck's bed.
 const DEVIATION_WARN_MM: f64 = 100.0;

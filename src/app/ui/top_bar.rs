@@ -2,7 +2,11 @@
 //! planner is doing, the motion time, and whether the plan is stale. Everything a first-time
 //! user needs to plan stays visible whatever the window size and however far the panels scroll.
 
-use super::*;
+use bevy_egui::egui::{self, Color32, RichText};
+
+use crate::app::planning::{PlanCommand, PlanStatus};
+
+use super::{BAD, Out, View, WARN};
 
 /// Plan / Cancel, the planner's status and the motion time, on one line.
 pub(super) fn top_bar_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {

@@ -1,7 +1,14 @@
 //! The trainee panel: sign a trainee in, the last run's score card against the optimum, and the
 //! trainee's history: the ratio to the optimum over sessions (a plot), best and last runs.
 
-use super::*;
+use std::path::PathBuf;
+
+use bevy_egui::egui::{self, Color32, RichText};
+use egui_plot::{HLine, Line, Plot, PlotPoints};
+
+use crate::app::trainee::{TraineeCommand, TraineeRecords};
+
+use super::{BAD, Out, UiState, View};
 
 pub(super) fn trainee_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state: &mut UiState) {
     ui.heading("Trainee");

@@ -1,6 +1,8 @@
 //! The taught path: Cartesian knots edited through [`PathEdit`] messages (the mouse drag, the
 //! panel's buttons and the tests all send the same ones), every position checked by the core's
-//! inverse kinematics and joint limits; undo/redo; autosave; the live path preview.
+//! inverse kinematics and joint limits; undo/redo; autosave; the live path preview. The work
+//! cell's obstacle edits share the path's undo history (a preset holds both) and live in
+//! its `obstacles` module.
 
 use std::path::PathBuf;
 
@@ -13,6 +15,8 @@ use hydroplan_core::{
 };
 
 use super::{AppSystems, MachineRes, Notices};
+
+mod obstacles;
 
 /// Fewest and most knots the re-sampler offers.
 pub const RESAMPLE_RANGE: std::ops::RangeInclusive<usize> = 2..=30;
@@ -366,45 +370,9 @@ impl TaughtPath {
                 self.selected = None;
                 Ok(true)
             }
-            PathEdit::SetObstacle { index, obstacle, drag } => {
-                let m = self.scene.obstacles.len();
-                if *index >= m {
-                    return Err(no_obstacle(*index, m));
-                }
-                if self.scene.obstacles[*index] == *obstacle {
-                    return Ok(false);
-                }
-                obstacle.shape().map_err(|e| Refusal {
-                    knot: None,
-                    attempted: None,
-                    reason: e.to_string(),
-                })?;
-                self.checkpoint(Some(Merge::Obstacle(*index)).filter(|_| *drag));
-                self.scene.obstacles[*index] = obstacle.clone();
-                self.changed();
-                Ok(true)
-            }
-            PathEdit::AddObstacle(obstacle) => {
-                obstacle.shape().map_err(|e| Refusal {
-                    knot: None,
-                    attempted: None,
-                    reason: e.to_string(),
-                })?;
-                self.checkpoint(None);
-                self.scene.obstacles.push(obstacle.clone());
-                self.changed();
-                Ok(true)
-            }
-            PathEdit::DeleteObstacle(index) => {
-                let m = self.scene.obstacles.len();
-                if *index >= m {
-                    return Err(no_obstacle(*index, m));
-                }
-                self.checkpoint(None);
-                self.scene.obstacles.remove(*index);
-                self.changed();
-                Ok(true)
-            }
+            PathEdit::SetObstacle { index, obstacle, drag } => self.set_obstacle(*index, obstacle, *drag),
+            PathEdit::AddObstacle(obstacle) => self.add_obstacle(obstacle),
+            PathEdit::DeleteObstacle(index) => self.delete_obstacle(*index),
             PathEdit::Load(preset) => {
                 self.checkpoint(None);
                 self.selected = None;
@@ -566,14 +534,6 @@ impl TaughtPath {
     }
 }
 
-fn no_obstacle(index: usize, count: usize) -> Refusal {
-    Refusal {
-        knot: None,
-        attempted: None,
-        reason: format!("there is no obstacle {index}; the work cell has {count}"),
-    }
-}
-
 fn snapshot_of(machine: &Machine, preset: &Preset) -> Snapshot {
     let knots = preset.knots.xyz(&machine.kinematics);
     Snapshot {
@@ -696,7 +656,8 @@ fn update_preview(path: Res<TaughtPath>, machine: Res<MachineRes>, mut preview: 
 mod tests {
     use super::*;
 
-    fn two_knot_path(m: &Machine) -> TaughtPath {
+    /// A path of two reachable knots in an empty cell.
+    pub(super) fn two_knot_path(m: &Machine) -> TaughtPath {
         let preset = Preset {
             name: None,
             description: None,
@@ -768,71 +729,6 @@ mod tests {
         p.knot_tolerance_m = Some(KnotTolerance::PerKnot(vec![0.1, 0.2, 0.05]));
         assert_eq!(p.tolerances_m(0.0), vec![0.1, 0.2, 0.05]);
         assert_eq!(p.tolerances_m(0.3), vec![0.0, 0.3, 0.0], "the panel's value wins");
-    }
-
-    #[test]
-    fn obstacle_edits_are_checked_merged_per_drag_and_undoable() {
-        let m = Machine::bundled().unwrap();
-        let mut p = two_knot_path(&m);
-        let crate_ = Obstacle::boxed("crate", [5.0, 0.0, -1.5], [1.0, 1.0, 1.0], 0.0);
-        assert_eq!(p.apply(&m, &PathEdit::AddObstacle(crate_.clone())), Ok(true));
-        let rev = p.revision;
-        // A drag of three steps is one undo step, and each step bumps the revision (re-plan, autosave).
-        for x in [5.1, 5.2, 5.3] {
-            assert_eq!(
-                p.apply(
-                    &m,
-                    &PathEdit::SetObstacle {
-                        index: 0,
-                        obstacle: crate_.moved_to([x, 0.0, -1.5]),
-                        drag: true
-                    }
-                ),
-                Ok(true)
-            );
-        }
-        p.apply(&m, &PathEdit::EndDrag).unwrap();
-        assert_eq!(p.revision, rev + 3);
-        assert_eq!(p.scene.obstacles[0].center_m(), Some([5.3, 0.0, -1.5]));
-        assert_eq!(
-            p.preset().scene.obstacles[0],
-            p.scene.obstacles[0],
-            "saved with the path"
-        );
-        // A size of zero is refused and changes nothing.
-        let mut flat = crate_.clone();
-        flat.cuboid.as_mut().unwrap().size_m[2] = 0.0;
-        let r = p
-            .apply(
-                &m,
-                &PathEdit::SetObstacle {
-                    index: 0,
-                    obstacle: flat,
-                    drag: false,
-                },
-            )
-            .unwrap_err();
-        assert!(
-            r.reason.contains("crate") && r.reason.contains("positive"),
-            "{}",
-            r.reason
-        );
-        assert!(
-            p.apply(&m, &PathEdit::DeleteObstacle(3))
-                .unwrap_err()
-                .reason
-                .contains("no obstacle 3")
-        );
-        p.apply(&m, &PathEdit::Undo).unwrap();
-        assert_eq!(
-            p.scene.obstacles[0].center_m(),
-            Some([5.0, 0.0, -1.5]),
-            "the whole drag undone at once"
-        );
-        p.apply(&m, &PathEdit::DeleteObstacle(0)).unwrap();
-        assert!(p.scene.obstacles.is_empty());
-        p.apply(&m, &PathEdit::Undo).unwrap();
-        assert_eq!(p.scene.obstacles.len(), 1);
     }
 
     #[test]
