@@ -23,20 +23,20 @@ fn strip(src: &str) -> String {
     let n = c.len();
     let mut out = String::with_capacity(src.len());
     let ident = |ch: char| ch.is_alphanumeric() || ch == '_';
+    let at = |k: usize| c.get(k).copied().unwrap_or('\0');
     let mut i = 0;
     while i < n {
-        let next = |k: usize| c.get(i + k).copied().unwrap_or('\0');
-        if c[i] == '/' && next(1) == '/' {
+        if c[i] == '/' && at(i + 1) == '/' {
             while i < n && c[i] != '\n' {
                 i += 1;
             }
-        } else if c[i] == '/' && next(1) == '*' {
+        } else if c[i] == '/' && at(i + 1) == '*' {
             let mut depth = 0;
             while i < n {
-                if c[i] == '/' && next(1) == '*' {
+                if c[i] == '/' && at(i + 1) == '*' {
                     depth += 1;
                     i += 2;
-                } else if c[i] == '*' && next(1) == '/' {
+                } else if c[i] == '*' && at(i + 1) == '/' {
                     depth -= 1;
                     i += 2;
                     if depth == 0 {
@@ -47,12 +47,12 @@ fn strip(src: &str) -> String {
                 }
             }
             out.push(' ');
-        } else if (c[i] == 'r' || (matches!(c[i], 'b' | 'c') && next(1) == 'r')) && (i == 0 || !ident(c[i - 1])) && {
+        } else if (c[i] == 'r' || (matches!(c[i], 'b' | 'c') && at(i + 1) == 'r')) && (i == 0 || !ident(c[i - 1])) && {
             let mut k = if c[i] == 'r' { 1 } else { 2 };
-            while next(k) == '#' {
+            while at(i + k) == '#' {
                 k += 1;
             }
-            next(k) == '"'
+            at(i + k) == '"'
         } {
             // A raw string: r"…", r#"…"#, br"…", cr"…".
             i += if c[i] == 'r' { 1 } else { 2 };
@@ -74,7 +74,7 @@ fn strip(src: &str) -> String {
             }
             i += 1;
             out.push_str("\"\"");
-        } else if c[i] == '\'' && (next(1) == '\\' || next(2) == '\'') {
+        } else if c[i] == '\'' && (at(i + 1) == '\\' || at(i + 2) == '\'') {
             // A character literal ('x', '\n', '\u{..}'); a lifetime has no closing quote.
             i += 1;
             while i < n && c[i] != '\'' {

@@ -178,7 +178,6 @@ impl ArmGeometry {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::machine::Machine;
 
     fn machine() -> Machine {

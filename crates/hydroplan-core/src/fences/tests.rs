@@ -1,6 +1,9 @@
 //! The fences' distances and command shaping against the grapple's geometry worked by hand.
 
 use super::*;
+use crate::kinematics::Joints;
+use crate::scene::FenceSpec;
+use crate::teleop::TeleopState;
 
 fn machine() -> Machine {
     Machine::bundled().unwrap()
