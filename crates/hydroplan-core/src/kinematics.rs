@@ -202,14 +202,23 @@ mod tests {
     }
 
     #[test]
-    fn example2_endpoints_match_the_thesis_within_its_printing() {
-        // Sec. 4.2 prints [4.352, -0.12, -1.757] m for [0, -4.4121, -126.67] deg; y and z agree,
-        // x differs by ~5 cm (the thesis's own inconsistency, see presets/example2_straight_line.toml).
+    fn example2_start_is_the_thesis_angles_and_its_printed_point_is_beyond_their_printing() {
+        // Sec. 4.2 prints [4.352, -0.12, -1.757] m for [0, -4.4121, -126.67] deg. At swing 0,
+        // eq. (A.2) puts y at −d1 exactly, as printed. An angle printed to its last digit is off
+        // by at most half a unit (δθ), which moves the tip by at most a2 |δθ2| + a3 (|δθ2| + |δθ3|),
+        // plus half a unit of the printed metre: the printed x lies beyond that (z too, barely),
+        // so the print is not this point (presets/example2_straight_line.toml takes the angles as
+        // truth) and x and z are checked against the planar arm worked by hand instead.
         let k = table_a1();
-        let p = k.forward(&[0.0, (-4.4121f64).to_radians(), (-126.67f64).to_radians()]);
+        let q = [0.0, (-4.4121f64).to_radians(), (-126.67f64).to_radians()];
+        let p = k.forward(&q);
+        let (d2, d3) = (0.00005f64.to_radians(), 0.005f64.to_radians());
+        let printing = k.a2 * d2 + k.a3 * (d2 + d3) + 0.0005;
         assert_relative_eq!(p[1], -0.12, epsilon = 1e-12);
-        assert_relative_eq!(p[2], -1.757, epsilon = 2e-3);
-        assert!((p[0] - 4.352).abs() < 0.08, "x = {}", p[0]);
+        assert!((p[0] - 4.352).abs() > printing, "x = {} agrees with the print", p[0]);
+        let reach = k.a1 + k.a2 * q[1].cos() + k.a3 * (q[1] + q[2]).cos();
+        assert_relative_eq!(p[0], reach, epsilon = 1e-12);
+        assert_relative_eq!(p[2], k.a2 * q[1].sin() + k.a3 * (q[1] + q[2]).sin(), epsilon = 1e-12);
     }
 
     #[test]

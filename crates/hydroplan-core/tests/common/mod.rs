@@ -3,7 +3,9 @@
 
 use std::path::PathBuf;
 
-use hydroplan_core::{Machine, Preset};
+use hydroplan_core::{Error, Knots, Machine, Plan, PlanOptions, PlanRequest, Preset, Progress};
+
+pub mod random_case;
 
 /// The workspace's `presets/` folder.
 pub fn presets() -> PathBuf {
@@ -18,6 +20,25 @@ pub fn preset(name: &str) -> Preset {
 /// The bundled machine.
 pub fn machine() -> Machine {
     Machine::bundled().unwrap()
+}
+
+/// Example 1's knots (m), the thesis's pick and place (Table 4.2) as its preset gives them.
+pub fn example1_xyz() -> Vec<[f64; 3]> {
+    let Knots::Cartesian(k) = preset("example1_pick_and_place.toml").knots else {
+        panic!("example 1 is Cartesian")
+    };
+    k
+}
+
+/// Example 1 planned on the bundled machine at `payload_kg` with `options`.
+pub fn example1(payload_kg: f64, options: PlanOptions) -> Result<Plan, Error> {
+    let req = PlanRequest {
+        knots: preset("example1_pick_and_place.toml").knots,
+        payload_kg,
+        options,
+        ..PlanRequest::default()
+    };
+    hydroplan_core::plan(&machine(), &req, &Progress::none())
 }
 
 /// Table 4.2 of the thesis (deg).

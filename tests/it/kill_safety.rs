@@ -6,25 +6,18 @@
 // The app (Bevy) is behind the default `gui` feature.
 #![cfg(feature = "gui")]
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Command;
 
 use hydroplan_core::{Knots, Preset};
 
-fn bin(state: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hydroplan"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("HYDROPLAN_STATE_DIR", state);
-    c
-}
+use crate::common::{self, Scratch, example1, example1_xyz, xorshift};
 
-fn example1() -> Vec<[f64; 3]> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml");
-    let Knots::Cartesian(k) = Preset::load(&p).unwrap().knots else {
-        panic!("example 1 is Cartesian")
-    };
-    k
+/// The program with its state folder at `state`.
+fn bin(state: &Path) -> Command {
+    let mut c = common::bin();
+    c.env("HYDROPLAN_STATE_DIR", state);
+    c
 }
 
 /// Knot `k`'s position at step `i` of the edit stream: within 0.1 m of where Example 1 has it.
@@ -87,44 +80,19 @@ fn check_saved(state: &Path, base: &[[f64; 3]], edits: usize) -> Preset {
 
 /// Starts the replay and kills it after `after` lines of its output that satisfy `count`.
 fn run_and_kill(state: &Path, script_path: &Path, after: usize, count: impl Fn(&str) -> bool) -> usize {
-    let mut child = bin(state)
-        .arg("replay")
-        .arg(script_path)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let out = child.stdout.take().unwrap();
-    let mut seen = 0;
-    for line in BufReader::new(out).lines() {
-        let Ok(line) = line else { break };
-        if count(&line) {
-            seen += 1;
-            if seen >= after {
-                break;
-            }
-        }
-    }
-    child.kill().unwrap(); // SIGKILL on Unix
-    child.wait().unwrap();
-    seen
-}
-
-fn fresh_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hydroplan-kill-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    let mut replay = bin(state);
+    replay.arg("replay").arg(script_path);
+    common::run_and_kill(replay, after, count)
 }
 
 #[test]
 fn sigkill_mid_edits_and_mid_plan_never_loses_the_saved_path() {
-    let base = example1();
-    let state = fresh_dir("state");
+    let base = example1_xyz();
+    let state = Scratch::new("kill-state");
     // Seed the autosave with Example 1 (opening a preset is not an edit; a payload change is).
     let seed = state.join("seed.txt");
     std::fs::write(&seed, "payload 0\n").unwrap();
-    let preset = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml");
+    let preset = example1();
     let out = bin(&state)
         .arg("replay")
         .arg(&seed)
@@ -143,9 +111,7 @@ fn sigkill_mid_edits_and_mid_plan_never_loses_the_saved_path() {
     let mut kills = 0;
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     for round in 0..24 {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
+        xorshift(&mut rng);
         if round % 2 == 0 {
             // Mid-stream: after a random number of applied edits.
             let after = 5 + (rng % 600) as usize;

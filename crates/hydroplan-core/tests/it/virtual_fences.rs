@@ -1,7 +1,7 @@
 //! Virtual fences as constraints: a plan that crosses one is refused naming it, as an obstacle
 //! is; the route search keeps out of them; a preset with fences plans inside them.
 
-mod common;
+use crate::common;
 
 use hydroplan_core::fences::{CEILING, FenceSpec, Fences, KeepOut, SWING_MAX};
 use hydroplan_core::{Error, Plan, PlanRequest, Preset, Progress, RouteProgress, RouteRequest, Scene, plan, route};

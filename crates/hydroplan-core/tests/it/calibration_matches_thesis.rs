@@ -3,7 +3,7 @@
 //! thesis's own converter, which no plausible machine reaches (the pump power stands in the
 //! way); and the linkage of Fig. 2.5 (J of eq. 2.8, nearly constant).
 
-mod common;
+use crate::common;
 
 use hydroplan_core::planner::v0_lower_bound;
 use hydroplan_core::{Knots, LambdaMethod, PlanOptions, PlanRequest, Progress, Trajectory, evaluate, plan};

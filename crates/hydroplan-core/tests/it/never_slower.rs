@@ -1,7 +1,7 @@
 //! Randomized: on any reachable path and payload, the optimal timing is never slower than the
 //! constant scaling of the same spline, and feasible at every reported sample.
 
-mod common;
+use crate::common;
 
 use hydroplan_core::{Intervals, Knots, PlanOptions, PlanRequest, Progress, Timing, plan};
 use proptest::prelude::*;

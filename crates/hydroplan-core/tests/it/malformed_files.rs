@@ -308,7 +308,38 @@ fn random_bytes_as_machine_files_give_a_typed_error() {
     }
 }
 
-/// Only numbers replaced (the file still parses): validation must name the field it rejects.
+/// The numbers of a TOML file that are values, each with its key: byte range and the key on the
+/// line of its `=` (the rows of a multi-line array belong to the key above them). Numbers in
+/// comments, table headers and key names are left out.
+fn value_numbers(bytes: &[u8]) -> Vec<(usize, usize, String)> {
+    let mut out = Vec::new();
+    let (mut start, mut key, mut depth) = (0, String::new(), 0i32);
+    for line in bytes.split_inclusive(|c| *c == b'\n') {
+        let code = &line[..line.iter().position(|c| *c == b'#').unwrap_or(line.len())];
+        let text = String::from_utf8_lossy(code);
+        let value_from = if depth > 0 {
+            0
+        } else if let Some(eq) = text.find('=') {
+            key = text[..eq].trim().to_string();
+            eq + 1
+        } else {
+            // A table header or a blank line.
+            code.len()
+        };
+        let value = &code[value_from..];
+        depth += value.iter().filter(|c| **c == b'[').count() as i32;
+        depth -= value.iter().filter(|c| **c == b']').count() as i32;
+        for (s, e) in numbers(value) {
+            out.push((start + value_from + s, start + value_from + e, key.clone()));
+        }
+        start += line.len();
+    }
+    out
+}
+
+/// Only values replaced by numbers or number-like words (the file still parses as TOML, or is a
+/// syntax error with its position): where validation rejects it, it names the field, the key of
+/// one of the values replaced.
 #[test]
 fn substituted_numbers_in_the_hydraulics_file_are_validated() {
     let good = bundled_bytes(HYDRAULICS_FILE);
@@ -317,12 +348,37 @@ fn substituted_numbers_in_the_hydraulics_file_are_validated() {
         prop::collection::vec((any::<usize>(), replacement_number()), 1..=3),
         |subs| {
             let mut b = good.clone();
+            let mut keys = Vec::new();
             for (n, t) in &subs {
-                apply(&mut b, &Mutation::Number(*n, t.clone()));
+                let values = value_numbers(&b);
+                let (s, e, key) = values[n % values.len()].clone();
+                b.splice(s..e, t.bytes());
+                keys.push(key);
+            }
+            let text = String::from_utf8(b.clone()).unwrap();
+            if let Err(e @ Error::Machine { .. }) =
+                Machine::parse(&MachineSources::bundled().with(HYDRAULICS_FILE, text))
+            {
+                let e = e.to_string();
+                prop_assert!(
+                    keys.iter().any(|k| e.contains(k.as_str())),
+                    "{e}\nnames none of the replaced fields {keys:?}"
+                );
             }
             load_machine(HYDRAULICS_FILE, b)
         },
     );
+}
+
+#[test]
+fn value_numbers_are_the_values_with_their_keys() {
+    let b = b"# 1 comment\n[table2]\na1 = 5 # 7\nrows = [\n  [1, 2.5],\n]\nb = -3\n";
+    let found: Vec<(String, String)> = value_numbers(b)
+        .into_iter()
+        .map(|(s, e, k)| (String::from_utf8_lossy(&b[s..e]).into_owned(), k))
+        .collect();
+    let want = [("5", "a1"), ("1", "rows"), ("2.5", "rows"), ("-3", "b")];
+    assert_eq!(found, want.map(|(v, k)| (v.to_string(), k.to_string())).to_vec());
 }
 
 fn with_hydraulics(from: &str, to: &str) -> Result<Machine, Error> {

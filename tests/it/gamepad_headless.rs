@@ -5,19 +5,16 @@
 // The app (Bevy) is behind the default `gui` feature.
 #![cfg(feature = "gui")]
 
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use approx::assert_relative_eq;
 use bevy::input::ButtonState;
-use bevy::input::InputPlugin;
 use bevy::input::gamepad::{
     GamepadConnection, GamepadConnectionEvent, RawGamepadAxisChangedEvent, RawGamepadButtonChangedEvent,
     RawGamepadEvent,
 };
 use bevy::input::keyboard::{Key, KeyboardInput};
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use hydroplan::app::LogicPlugin;
 use hydroplan::app::controller::{ControlMode, OperatorInput, STICK_DEADZONE, SetMode, deadzone};
 use hydroplan::app::fences::ActiveFences;
@@ -33,32 +30,35 @@ use hydroplan_core::planner::evaluate_state;
 use hydroplan_core::teleop::{TeleopState, teleop_step};
 use hydroplan_core::{JointState, Knots, Machine, Preset};
 
-const FRAME_S: f64 = 0.05;
+use crate::common::app::{FRAME_S, logic_app, send};
+use crate::common::{Scratch, example1};
 
-fn preset_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml")
-}
+/// The app's state folder, kept as long as the app (removed with it when the test passes).
+#[derive(Resource)]
+struct StateDir(#[allow(dead_code)] Scratch);
 
-fn app(name: &str) -> App {
-    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!("hydroplan-pad-{name}-{}-{n}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut app = App::new();
-    app.add_plugins((MinimalPlugins, InputPlugin)).add_plugins(LogicPlugin {
-        preset: Some(preset_path()),
-        state_dir: Some(dir),
+/// Example 1 in the app's logic with Bevy's input plugin, its state in a folder of its own
+/// (`mode` inserted before the first frame where given), after two frames.
+fn app_in(name: &str, mode: Option<ControlMode>) -> App {
+    let dir = Scratch::new(&format!("pad-{name}"));
+    let logic = LogicPlugin {
+        preset: Some(example1()),
+        state_dir: Some(dir.to_path_buf()),
         ..default()
-    });
-    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(FRAME_S)));
+    };
+    let mut app = logic_app(logic, true);
+    if let Some(mode) = mode {
+        app.insert_resource(mode);
+    }
+    app.insert_resource(StateDir(dir));
     app.update();
     app.update();
     app
 }
 
-fn send<M: Message>(app: &mut App, m: M) {
-    app.world_mut().write_message(m);
-    app.update();
+/// [`app_in`] in the default mode.
+fn app(name: &str) -> App {
+    app_in(name, None)
 }
 
 fn connect(app: &mut App) -> Entity {
@@ -594,17 +594,7 @@ fn a_fence_stops_a_teleop_lever_and_a_jog_within_the_stop_tolerance() {
 fn opening_in_teach_or_teleop_starts_from_a_valid_pose() {
     let machine = Machine::bundled().unwrap();
     for mode in [ControlMode::Teach, ControlMode::Teleop] {
-        let dir = std::env::temp_dir().join(format!("hydroplan-pad-open-{}-{mode:?}", std::process::id()));
-        let mut app = App::new();
-        app.add_plugins((MinimalPlugins, InputPlugin)).add_plugins(LogicPlugin {
-            preset: Some(preset_path()),
-            state_dir: Some(dir),
-            ..default()
-        });
-        app.insert_resource(mode);
-        app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(FRAME_S)));
-        app.update();
-        app.update();
+        let app = app_in(&format!("open-{mode:?}"), Some(mode));
         let first = machine
             .solve_knot(&app.world().resource::<TaughtPath>().knots[0], 0)
             .unwrap();

@@ -4,13 +4,11 @@
 //! typed error of an expected kind; never a panic. Cases: `PROPTEST_CASES` (proptest's default
 //! 256). The 10 000-case run is `cargo run -p hydroplan-core --release --example random_paths_long -- 10000`.
 
-mod common;
-#[path = "common/random_case.rs"]
-mod random_case;
+use crate::common;
 
+use common::random_case::{case, check_error, check_plan, error_kind, expected_error};
 use hydroplan_core::{Progress, plan};
 use proptest::prelude::*;
-use random_case::{case, check_error, check_plan, error_kind, expected_error};
 
 proptest! {
     #![proptest_config(ProptestConfig { failure_persistence: None, ..ProptestConfig::default() })]

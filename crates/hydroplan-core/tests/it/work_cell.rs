@@ -2,7 +2,7 @@
 //! obstacle and the nearest knot; a plan in a cell keeps the margin at every sample, in its
 //! samples and in the exports.
 
-mod common;
+use crate::common;
 
 use hydroplan_core::export::{CSV_COLUMNS, to_json, write_csv};
 use hydroplan_core::path::distance;

@@ -10,7 +10,6 @@ use std::time::{Duration, Instant};
 
 use approx::assert_relative_eq;
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use hydroplan::app::LogicPlugin;
 use hydroplan::app::comparison::{CompareCommand, CompareWith, Comparison, Other};
 use hydroplan::app::gauges::Gauges;
@@ -21,26 +20,17 @@ use hydroplan::app::routing::{RouteCommand, RouteSearch, RouteStatus, grapple_po
 use hydroplan::app::simulation::{Simulation, SimulationCommand, SimulationStatus};
 use hydroplan_core::{Knots, Machine, PlanOptions, Preset};
 
-const FRAME: Duration = Duration::from_millis(50);
+use crate::common::app::{FRAME_S, logic_app, send};
+use crate::common::{Scratch, example1};
 
-fn preset_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml")
-}
-
-fn fresh_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hydroplan-app-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
+/// The app's logic on `preset` with its state in `state_dir`, after its first frame.
 fn app(preset: Option<PathBuf>, state_dir: &Path) -> App {
-    let mut app = App::new();
-    app.add_plugins(MinimalPlugins).add_plugins(LogicPlugin {
+    let logic = LogicPlugin {
         preset,
         state_dir: Some(state_dir.to_path_buf()),
         ..default()
-    });
-    app.insert_resource(TimeUpdateStrategy::ManualDuration(FRAME));
+    };
+    let mut app = logic_app(logic, false);
     app.update();
     app
 }
@@ -59,11 +49,6 @@ fn tasks(app: &mut App) -> usize {
     app.world_mut().query::<&PlanningTask>().iter(app.world()).count()
 }
 
-fn send<M: Message>(app: &mut App, m: M) {
-    app.world_mut().write_message(m);
-    app.update();
-}
-
 /// Options that keep the simplex busy for a long time, for the cancellation tests.
 fn slow_options() -> PlanOptions {
     PlanOptions {
@@ -77,10 +62,10 @@ fn slow_options() -> PlanOptions {
 
 #[test]
 fn a_loaded_preset_gives_its_knots_solved_by_the_core() {
-    let dir = fresh_dir("load");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-load");
+    let mut app = app(Some(example1()), &dir);
     let machine = Machine::bundled().unwrap();
-    let Knots::Cartesian(expected) = Preset::load(&preset_path()).unwrap().knots else {
+    let Knots::Cartesian(expected) = Preset::load(&example1()).unwrap().knots else {
         panic!("example 1 is Cartesian")
     };
     let path = app.world().resource::<TaughtPath>();
@@ -107,8 +92,8 @@ fn a_loaded_preset_gives_its_knots_solved_by_the_core() {
 
 #[test]
 fn dragging_a_knot_moves_it_saves_it_and_undoes_in_one_step() {
-    let dir = fresh_dir("drag");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-drag");
+    let mut app = app(Some(example1()), &dir);
     let machine = Machine::bundled().unwrap();
     let original = app.world().resource::<TaughtPath>().knots[3];
     let mut to = original;
@@ -153,8 +138,8 @@ fn dragging_a_knot_moves_it_saves_it_and_undoes_in_one_step() {
 
 #[test]
 fn unreachable_and_out_of_limit_moves_are_refused_and_the_knot_stays() {
-    let dir = fresh_dir("refuse");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-refuse");
+    let mut app = app(Some(example1()), &dir);
     let machine = Machine::bundled().unwrap();
     let before = app.world().resource::<TaughtPath>().knots.clone();
     let revision = app.world().resource::<TaughtPath>().revision;
@@ -205,9 +190,9 @@ fn unreachable_and_out_of_limit_moves_are_refused_and_the_knot_stays() {
 
 #[test]
 fn the_last_taught_path_is_restored_at_the_next_start() {
-    let dir = fresh_dir("restore");
+    let dir = Scratch::new("app-restore");
     let moved = {
-        let mut first = app(Some(preset_path()), &dir);
+        let mut first = app(Some(example1()), &dir);
         send(&mut first, PathEdit::Append);
         send(&mut first, PathEdit::SetPayload(750.0));
         let p = first.world().resource::<TaughtPath>();
@@ -223,8 +208,8 @@ fn the_last_taught_path_is_restored_at_the_next_start() {
 fn opening_a_preset_plans_it_at_once_and_plays_its_motion() {
     // Opened as the preset menu opens one (a Load alone, no Plan): the new path is planned, and
     // playback takes that plan, not the previous path's.
-    let dir = fresh_dir("open");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-open");
+    let mut app = app(Some(example1()), &dir);
     send(
         &mut app,
         PlanCommand::SetOptions(PlanOptions {
@@ -252,7 +237,7 @@ fn opening_a_preset_plans_it_at_once_and_plays_its_motion() {
 #[test]
 fn find_route_shows_its_candidates_and_accept_replaces_the_path_in_one_undo_step() {
     // The walled cell: the taught path collides, the route goes over the wall.
-    let dir = fresh_dir("route");
+    let dir = Scratch::new("app-route");
     let walled = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/walled_cell.toml");
     let mut app = app(Some(walled), &dir);
     let machine = Machine::bundled().unwrap();
@@ -327,8 +312,8 @@ fn find_route_shows_its_candidates_and_accept_replaces_the_path_in_one_undo_step
 
 #[test]
 fn plan_in_the_background_then_playback_and_gauges_equal_the_plan() {
-    let dir = fresh_dir("plan");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-plan");
+    let mut app = app(Some(example1()), &dir);
     send(&mut app, PlanCommand::Start);
     assert!(app.world().resource::<Planner>().is_running());
     assert_eq!(tasks(&mut app), 1);
@@ -380,7 +365,7 @@ fn plan_in_the_background_then_playback_and_gauges_equal_the_plan() {
         app.update();
     }
     let pb = app.world().resource::<Playback>().clone();
-    assert_relative_eq!(pb.t - t0, 10.0 * FRAME.as_secs_f64() * 2.0, epsilon = 1e-9);
+    assert_relative_eq!(pb.t - t0, 10.0 * FRAME_S * 2.0, epsilon = 1e-9);
     let pose = app.world().resource::<MachinePose>().joints;
     let want = plan.at(pb.t).pos;
     for j in 0..3 {
@@ -428,8 +413,8 @@ fn plan_in_the_background_then_playback_and_gauges_equal_the_plan() {
 
 #[test]
 fn cancel_stops_a_run_mid_way() {
-    let dir = fresh_dir("cancel");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-cancel");
+    let mut app = app(Some(example1()), &dir);
     send(&mut app, PlanCommand::SetOptions(slow_options()));
     send(&mut app, PlanCommand::Start);
     update_until(&mut app, "the first progress event", Duration::from_secs(120), |a| {
@@ -450,8 +435,8 @@ fn cancel_stops_a_run_mid_way() {
 
 #[test]
 fn editing_the_path_or_payload_while_planning_cancels_the_stale_run() {
-    let dir = fresh_dir("stale");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-stale");
+    let mut app = app(Some(example1()), &dir);
     send(&mut app, PlanCommand::SetOptions(slow_options()));
     let edits = [
         PathEdit::Move {
@@ -485,8 +470,8 @@ fn editing_the_path_or_payload_while_planning_cancels_the_stale_run() {
 
 #[test]
 fn a_planner_panic_is_reported_and_the_app_keeps_running() {
-    let dir = fresh_dir("panic");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-panic");
+    let mut app = app(Some(example1()), &dir);
     app.insert_resource(PlannerFn(Arc::new(|_, _, _| panic!("simulated planner bug"))));
     let knots = app.world().resource::<TaughtPath>().knots.clone();
     send(&mut app, PlanCommand::Start);
@@ -509,8 +494,8 @@ fn a_planner_panic_is_reported_and_the_app_keeps_running() {
 
 #[test]
 fn a_core_error_is_shown_and_the_path_kept() {
-    let dir = fresh_dir("error");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-error");
+    let mut app = app(Some(example1()), &dir);
     send(&mut app, PathEdit::SetPayload(60_000.0));
     let knots = app.world().resource::<TaughtPath>().knots.clone();
     send(&mut app, PlanCommand::Start);
@@ -528,8 +513,8 @@ fn a_core_error_is_shown_and_the_path_kept() {
 #[test]
 fn dragging_a_knot_replans_live_and_the_final_plan_matches_the_final_path() {
     use hydroplan::app::planning::LivePlan;
-    let dir = fresh_dir("live");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-live");
+    let mut app = app(Some(example1()), &dir);
     send(&mut app, PlanCommand::Start);
     update_until(&mut app, "the first plan", Duration::from_secs(300), |a| {
         a.world().resource::<ActivePlan>().plan.is_some()
@@ -620,8 +605,8 @@ fn dragging_a_knot_replans_live_and_the_final_plan_matches_the_final_path() {
 
 #[test]
 fn a_demonstration_plays_as_it_is_with_its_own_k() {
-    let dir = fresh_dir("demo");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-demo");
+    let mut app = app(Some(example1()), &dir);
     let demos = hydroplan_core::demos::presets();
     let i = demos.iter().position(|d| d.payload_kg > 0.0).unwrap();
     send(&mut app, PlanCommand::ShowDemo(i));
@@ -646,8 +631,8 @@ fn a_demonstration_plays_as_it_is_with_its_own_k() {
 fn a_box_across_the_path_is_refused_its_motion_shown_with_the_links_in_red_and_moving_it_clears() {
     use hydroplan::app::cell::LinkClearances;
     use hydroplan_core::Obstacle;
-    let dir = fresh_dir("collide");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-collide");
+    let mut app = app(Some(example1()), &dir);
     send(&mut app, PlanCommand::Start);
     update_until(&mut app, "the clear plan", Duration::from_secs(300), |a| tasks(a) == 0);
     let clear = app
@@ -757,8 +742,8 @@ fn the_presets_knot_tolerance_reaches_the_planner_but_not_a_live_run() {
     use hydroplan_core::PlanRequest;
     use hydroplan_core::preset::KnotTolerance;
     use std::sync::Mutex;
-    let dir = fresh_dir("tolerance");
-    let mut preset = Preset::load(&preset_path()).unwrap();
+    let dir = Scratch::new("app-tolerance");
+    let mut preset = Preset::load(&example1()).unwrap();
     preset.knot_tolerance_m = Some(KnotTolerance::Inner(0.25));
     let file = dir.join("tolerant.toml");
     std::fs::create_dir_all(&dir).unwrap();
@@ -798,8 +783,8 @@ fn the_presets_knot_tolerance_reaches_the_planner_but_not_a_live_run() {
 fn the_planner_runs_below_the_ui_thread_priority() {
     use hydroplan::app::planning::PLANNER_NICE;
     use std::sync::Mutex;
-    let dir = fresh_dir("nice");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-nice");
+    let mut app = app(Some(example1()), &dir);
     // SAFETY: getpriority only reads; errno is not needed for nice values in 0..=19.
     let nice_here = || unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) };
     let ui = nice_here();
@@ -823,8 +808,8 @@ fn the_planner_runs_below_the_ui_thread_priority() {
 fn dragging_an_obstacle_replans_live_refuses_while_it_collides_and_plays_the_final_plan() {
     use hydroplan::app::planning::LivePlan;
     use hydroplan_core::Obstacle;
-    let dir = fresh_dir("live-obstacle");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-live-obstacle");
+    let mut app = app(Some(example1()), &dir);
     let far = [12.0, -8.0, -1.5];
     send(
         &mut app,
@@ -903,8 +888,8 @@ fn dragging_an_obstacle_replans_live_refuses_while_it_collides_and_plays_the_fin
 
 #[test]
 fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
-    let dir = fresh_dir("simulate");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-simulate");
+    let mut app = app(Some(example1()), &dir);
     send(
         &mut app,
         PlanCommand::SetOptions(PlanOptions {
@@ -971,8 +956,8 @@ fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
 
 #[test]
 fn a_comparison_plans_the_path_at_another_payload_and_plays_in_sync() {
-    let dir = fresh_dir("compare");
-    let mut app = app(Some(preset_path()), &dir);
+    let dir = Scratch::new("app-compare");
+    let mut app = app(Some(example1()), &dir);
     send(
         &mut app,
         PlanCommand::SetOptions(PlanOptions {

@@ -5,7 +5,7 @@
 // The app (Bevy) is behind the default `gui` feature.
 #![cfg(feature = "gui")]
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 use std::time::{Duration, Instant};

@@ -1,46 +1,27 @@
 //! The headless command line: `hydroplan plan` and `hydroplan study`, their exports and their
 //! errors, run as a user runs them (the real binary).
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hydroplan"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn preset(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets").join(name)
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hydroplan-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
+use crate::common::{self, Scratch, bin, example1, ok, preset};
 
 const COLUMNS: &str = "t_s,swing_deg,boom_deg,stick_deg,swing_vel_deg_s,boom_vel_deg_s,stick_vel_deg_s,swing_acc_deg_s2,boom_acc_deg_s2,stick_acc_deg_s2,swing_torque_nm,boom_torque_nm,stick_torque_nm,x_m,y_m,z_m,q_swing_lpm,q_boom_lpm,q_stick_lpm,q_pump_lpm,p1_mpa,p2_mpa,spool_swing,spool_boom,spool_stick,k1,k2,k,tip_margin,clearance_m,x_vel_m_s,y_vel_m_s,z_vel_m_s,swing_voltage_v,boom_voltage_v,stick_voltage_v";
 
 #[test]
 fn plan_prints_a_summary_and_writes_csv_and_json_that_agree() {
-    let (csv, json) = (tmp("ex1.csv"), tmp("ex1.json"));
+    let scratch = Scratch::new("cli");
+    let (csv, json) = (scratch.join("ex1.csv"), scratch.join("ex1.json"));
     let out = bin()
         .args(["plan"])
-        .arg(preset("example1_pick_and_place.toml"))
+        .arg(example1())
         .arg("--csv")
         .arg(&csv)
         .arg("--json")
         .arg(&json)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
-    for word in ["motion time", "run 1", "run 2", "evaluations", "planning time"] {
-        assert!(text.contains(word), "summary lacks '{word}':\n{text}");
-    }
+    let text = ok(&out);
     let csv_text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = csv_text.lines();
     let header = lines.next().unwrap();
@@ -141,28 +122,91 @@ fn plan_prints_a_summary_and_writes_csv_and_json_that_agree() {
     let k_col = v["samples"]["k"].as_array().unwrap();
     assert_eq!(k_col.len(), rows.len());
     assert_eq!(v["samples"]["t_s"].as_array().unwrap().len(), rows.len());
-    assert!(v["runs"].as_array().unwrap().len() >= 2);
+    let runs = v["runs"].as_array().unwrap();
+    assert!(runs.len() >= 2);
+    // The summary prints the JSON's figures, rounded as it prints them (3 decimals in s, none in
+    // ms, 1 in kJ and g): the same plan, not another run's.
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    let close = |printed: f64, exact: f64, half_unit: f64, what: &str| {
+        assert!(
+            (printed - exact).abs() <= half_unit + 1e-12,
+            "{what}: printed {printed}, exported {exact}\n{text}"
+        );
+    };
+    let line = figures(&text, "motion time:");
+    close(line[0], motion, 5e-4, "motion time");
+    close(line[1], constant, 5e-4, "constant scaling");
+    assert_eq!(line[2], num(&v["grid"]), "grid\n{text}");
+    let line = figures(&text, "first feasible vertex:");
+    close(line[0], num(&v["start_time_s"]), 5e-4, "first vertex");
+    close(line[1], num(&v["lambda_v0"]), 5e-4, "λ");
+    let mut evaluations = 0.0;
+    for (i, r) in runs.iter().enumerate() {
+        let line = figures(&text, &format!("run {}:", i + 1));
+        close(line[0], num(&r["start_time_s"]), 5e-4, "run start");
+        close(line[1], num(&r["final_time_s"]), 5e-4, "run final");
+        assert_eq!(line[2], num(&r["evaluations"]), "run {}\n{text}", i + 1);
+        evaluations += line[2];
+    }
+    let line = figures(&text, "planning time:");
+    close(line[0], num(&v["planning_ms"]), 0.5, "planning time");
+    assert_eq!(line[1], evaluations, "evaluations of all runs\n{text}");
+    let line = figures(&text, "pump energy:");
+    close(line[0], num(&v["energy_kj"]), 0.05, "pump energy");
+    close(line[1], num(&v["fuel_g"]), 0.05, "fuel");
+    let line = figures(&text, &format!("wrote {}", csv.display()));
+    assert_eq!(line, [rows.len() as f64], "{text}");
+}
+
+/// The numbers on the line of `text` that starts (after its indent) with `label`, in order: each
+/// word after the label that parses as a number once its punctuation is trimmed.
+fn figures(text: &str, label: &str) -> Vec<f64> {
+    let line = text
+        .lines()
+        .map(str::trim_start)
+        .find(|l| l.starts_with(label))
+        .unwrap_or_else(|| panic!("no line '{label}' in:\n{text}"));
+    line[label.len()..]
+        .split_whitespace()
+        .filter_map(|w| w.trim_matches(|c: char| "(),;:=%".contains(c)).parse().ok())
+        .collect()
 }
 
 #[test]
 fn one_shot_lambda_and_knot_resampling_options_work() {
+    let scratch = Scratch::new("cli");
+    let json = scratch.join("one-shot.json");
     let out = bin()
         .args(["plan"])
-        .arg(preset("example1_pick_and_place.toml"))
-        .args(["--one-shot-lambda", "--knots", "4"])
+        .arg(example1())
+        .args(["--one-shot-lambda", "--knots", "4", "--json"])
+        .arg(&json)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("4 knots") && text.contains("one-shot"), "{text}");
+    let text = ok(&out);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // Four knots planned, the first vertex scaled by the thesis's one-shot λ, and the summary says
+    // so in figures.
+    assert_eq!(v["knots_joint_deg"].as_array().unwrap().len(), 4);
+    assert_eq!(v["lambda_method"], "one-shot");
+    let (start, one_shot) = (
+        v["start_time_s"].as_f64().unwrap(),
+        v["one_shot_start_time_s"].as_f64().unwrap(),
+    );
+    assert_eq!(start, one_shot);
+    let head = text.lines().find(|l| l.contains("knots, payload")).unwrap_or_default();
+    assert_eq!(figures(head, ""), [4.0, 0.0], "knots and payload: {text}");
+    let vertex = figures(&text, "first feasible vertex:");
+    assert!((vertex[0] - start).abs() <= 5e-4 + 1e-12, "{text}");
 }
 
 #[test]
 fn study_knots_gives_rows_3_5_7_9_and_csv() {
-    let csv = tmp("knots.csv");
+    let scratch = Scratch::new("cli");
+    let csv = scratch.join("knots.csv");
     let out = bin()
         .args(["study", "knots"])
-        .arg(preset("example1_pick_and_place.toml"))
+        .arg(example1())
         .args(["--counts", "4,6,8,10"])
         .arg("--csv")
         .arg(&csv)
@@ -184,11 +228,7 @@ fn study_knots_gives_rows_3_5_7_9_and_csv() {
 
 #[test]
 fn study_payload_is_slower_with_more_payload() {
-    let out = bin()
-        .args(["study", "payload"])
-        .arg(preset("example1_pick_and_place.toml"))
-        .output()
-        .unwrap();
+    let out = bin().args(["study", "payload"]).arg(example1()).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     let finals: Vec<f64> = text
@@ -203,13 +243,11 @@ fn study_payload_is_slower_with_more_payload() {
 
 #[test]
 fn study_payload_from_the_optimum_restarts_each_payload_at_its_converted_what_if() {
+    let scratch = Scratch::new("cli");
     let run = |from_optimum: bool| -> serde_json::Value {
-        let json = tmp(&format!("payload-{from_optimum}.json"));
+        let json = scratch.join(&format!("payload-{from_optimum}.json"));
         let mut c = bin();
-        c.args(["study", "payload"])
-            .arg(preset("example1_pick_and_place.toml"))
-            .arg("--json")
-            .arg(&json);
+        c.args(["study", "payload"]).arg(example1()).arg("--json").arg(&json);
         if from_optimum {
             c.arg("--from-optimum");
         }
@@ -243,7 +281,8 @@ fn study_payload_from_the_optimum_restarts_each_payload_at_its_converted_what_if
 
 #[test]
 fn study_path_error_gives_one_row_per_count_in_order() {
-    let (json, csv) = (tmp("path-error.json"), tmp("path-error.csv"));
+    let scratch = Scratch::new("cli");
+    let (json, csv) = (scratch.join("path-error.json"), scratch.join("path-error.csv"));
     let out = bin()
         .args(["study", "path-error"])
         .arg(preset("example2_straight_line.toml"))
@@ -285,14 +324,15 @@ fn fails_with(args: &[&str], needle: &str) {
 
 #[test]
 fn bad_input_gives_one_clear_line_and_exit_code_1() {
+    let scratch = Scratch::new("cli");
     fails_with(&["plan", "/nonexistent/preset.toml"], "No such file");
-    let unknown = tmp("unknown.toml");
+    let unknown = scratch.join("unknown.toml");
     std::fs::write(&unknown, "payload = 3\nknots_xyz_m = [[4, 0, 0], [5, 0, 0]]\n").unwrap();
     fails_with(&["plan", unknown.to_str().unwrap()], "1:1: unknown field `payload`");
-    let far = tmp("far.toml");
+    let far = scratch.join("far.toml");
     std::fs::write(&far, "knots_xyz_m = [[4, 0, -1], [25, 0, 0]]\n").unwrap();
     fails_with(&["plan", far.to_str().unwrap()], "knot 1");
-    let p = preset("example1_pick_and_place.toml");
+    let p = example1();
     let p = p.to_str().unwrap();
     fails_with(&["plan", p, "--payload", "-5"], "negative");
     fails_with(&["plan", p, "--payload", "30000"], "payload too heavy");
@@ -311,6 +351,13 @@ fn bad_app_options_are_refused_before_a_window_opens() {
         ),
         (vec!["--mode", "fly"], "invalid value 'fly'"),
     ] {
+        // Without the app the window options parse (clap's `--mode` check still runs) and the
+        // run is refused for the missing feature instead.
+        let needle = if cfg!(feature = "gui") || args[0] == "--mode" {
+            needle
+        } else {
+            "needs the `gui` feature"
+        };
         let out = bin().args(&args).output().unwrap();
         assert_eq!(
             out.status.code(),
@@ -353,11 +400,7 @@ fn a_binary_copied_to_an_empty_folder_plans_a_bundled_preset_by_name() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     // The same plan as from the source tree.
-    let reference = bin()
-        .args(["plan"])
-        .arg(preset("example1_pick_and_place.toml"))
-        .output()
-        .unwrap();
+    let reference = bin().args(["plan"]).arg(example1()).output().unwrap();
     let line = |t: &str| t.lines().find(|l| l.contains("motion time")).map(str::to_string);
     assert_eq!(
         line(&text),
@@ -418,16 +461,16 @@ fn machine_and_presets_folders_override_the_bundled_ones() {
 
 #[test]
 fn check_reports_a_clean_work_cell_and_names_a_box_across_the_path() {
+    let scratch = Scratch::new("cli");
     let out = bin().args(["check", "truck_loading"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
-    assert!(
-        text.contains("no collision: least clearance") && text.contains("clean"),
-        "{text}"
-    );
+    let text = ok(&out);
+    // "no collision: least clearance D m over N samples": a positive clearance over the samples.
+    let clear = figures(&text, "no collision: least clearance");
+    assert!(clear.len() == 2 && clear[0] > 0.0 && clear[1] >= 2.0, "{text}");
+    assert!(text.lines().any(|l| l.trim() == "clean"), "{text}");
     // Example 1 with a crate where its knot 4 is.
-    let ex1 = std::fs::read_to_string(preset("example1_pick_and_place.toml")).unwrap();
-    let boxed = tmp("boxed.toml");
+    let ex1 = std::fs::read_to_string(example1()).unwrap();
+    let boxed = scratch.join("boxed.toml");
     std::fs::write(&boxed, format!("{ex1}\nobstacles = [{{ name = \"crate\", box = {{ center_m = [4.012367, 4.595066, -0.622189], size_m = [1.0, 1.0, 1.0], yaw_deg = 0.0 }} }}]\n")).unwrap();
     let out = bin().arg("check").arg(&boxed).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stdout));
@@ -437,7 +480,9 @@ fn check_reports_a_clean_work_cell_and_names_a_box_across_the_path() {
 
 #[test]
 fn verbose_is_accepted_on_either_side_of_the_command_and_keeps_stdout_the_summary() {
-    for (before, after) in [(&["-v"][..], &[][..]), (&[][..], &["-vv"][..])] {
+    // The summary without -v; its planning time is a wall-clock figure, the one line that may
+    // differ between runs.
+    let summary = |before: &[&str], after: &[&str]| {
         let out = bin()
             .args(before)
             .arg("plan")
@@ -446,26 +491,48 @@ fn verbose_is_accepted_on_either_side_of_the_command_and_keeps_stdout_the_summar
             .args(after)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let text = String::from_utf8(out.stdout).unwrap();
-        assert!(text.contains("motion time:"), "{text}");
+        let text = ok(&out);
+        let kept: Vec<String> = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("planning time:"))
+            .map(str::to_string)
+            .collect();
+        (kept, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (quiet, quiet_err) = summary(&[], &[]);
+    assert!(quiet.iter().any(|l| l.contains("motion time:")), "{quiet:?}");
+    let is_event = |l: &str| {
+        ["ERROR", "WARN", "INFO", "DEBUG", "TRACE"]
+            .iter()
+            .any(|level| l.trim_start().starts_with(level))
+    };
+    assert!(quiet_err.lines().all(is_event), "stderr without -v: {quiet_err}");
+    for (before, after) in [(&["-v"][..], &[][..]), (&[][..], &["-vv"][..])] {
+        let (text, err) = summary(before, after);
+        // stdout is the summary, word for word; stderr holds the planner's events and nothing else.
+        assert_eq!(text, quiet, "{before:?} {after:?}");
+        assert!(
+            err.lines().filter(|l| !l.trim().is_empty()).all(is_event),
+            "{before:?} {after:?}: stderr holds more than events:\n{err}"
+        );
     }
 }
 
 #[test]
 fn plan_with_a_knot_tolerance_moves_a_blocked_path_out_of_the_way() {
+    let scratch = Scratch::new("cli");
     // Example 1 with a 0.4 m crate where its grapple hangs at knot 4 (1.15 m below the tip along
     // the stick's z).
     let m = hydroplan_core::Machine::bundled().unwrap();
-    let ex1 = std::fs::read_to_string(preset("example1_pick_and_place.toml")).unwrap();
-    let p = hydroplan_core::Preset::load(&preset("example1_pick_and_place.toml")).unwrap();
+    let ex1 = std::fs::read_to_string(example1()).unwrap();
+    let p = hydroplan_core::Preset::load(&example1()).unwrap();
     let req = hydroplan_core::PlanRequest {
         knots: p.knots.clone(),
         ..hydroplan_core::PlanRequest::default()
     };
     let q = hydroplan_core::validate(&m, &req).unwrap().joints[4];
     let c = m.chain.world_from_moving(&q)[2] * nalgebra::Point3::new(m.kinematics.a3, 0.0, -1.15);
-    let blocked = tmp("blocked.toml");
+    let blocked = scratch.join("blocked.toml");
     std::fs::write(
         &blocked,
         format!(
@@ -477,7 +544,7 @@ fn plan_with_a_knot_tolerance_moves_a_blocked_path_out_of_the_way() {
     let b = blocked.to_str().unwrap();
     fails_with(&["plan", b], "crate");
     fails_with(&["plan", b], "knot 4");
-    let json = tmp("freed.json");
+    let json = scratch.join("freed.json");
     let out = bin()
         .args(["plan", b, "--knot-tolerance", "1.0", "--json"])
         .arg(&json)
@@ -511,7 +578,8 @@ fn plan_with_a_knot_tolerance_moves_a_blocked_path_out_of_the_way() {
 
 #[test]
 fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
-    let (csv, json) = (tmp("walled.csv"), tmp("walled.json"));
+    let scratch = Scratch::new("cli");
+    let (csv, json) = (scratch.join("walled.csv"), scratch.join("walled.json"));
     let out = bin()
         .args(["route", "walled_cell", "--resolution", "20", "--time-budget", "2"])
         .arg("--csv")
@@ -545,7 +613,7 @@ fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
     assert!(v["candidates_planned"].as_u64().unwrap() >= 1);
     assert!(v["lower_bound_s"].as_f64().unwrap() <= v["motion_time_s"].as_f64().unwrap() + 0.5);
     // Every key of plan's JSON is there too.
-    let plan_json = tmp("walled_plan.json");
+    let plan_json = scratch.join("walled_plan.json");
     let _ = bin()
         .args(["plan", "example1_pick_and_place", "--json"])
         .arg(&plan_json)
@@ -578,10 +646,11 @@ fn route_to_an_unreachable_goal_or_into_a_box_is_one_line_and_exit_code_1() {
 
 #[test]
 fn plan_json_has_the_pump_energy_and_study_energy_rows_have_their_keys() {
-    let json = tmp("ex1_energy.json");
+    let scratch = Scratch::new("cli");
+    let json = scratch.join("ex1_energy.json");
     let out = bin()
         .args(["plan"])
-        .arg(preset("example1_pick_and_place.toml"))
+        .arg(example1())
         .arg("--json")
         .arg(&json)
         .output()
@@ -606,30 +675,57 @@ fn plan_json_has_the_pump_energy_and_study_energy_rows_have_their_keys() {
     assert!((energy - hand).abs() <= 1e-6 * hand, "{energy} kJ against {hand} kJ");
     assert!(fuel > 0.0 && fuel.is_finite(), "{fuel}");
 
-    let study = tmp("ex1_energy_study.json");
+    let study = scratch.join("ex1_energy_study.json");
     let out = bin()
         .args(["study", "energy"])
-        .arg(preset("example1_pick_and_place.toml"))
+        .arg(example1())
         .args(["--stretch", "1,1.25"])
         .arg("--json")
         .arg(&study)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
-    for word in [
-        "stretch",
-        "T s",
-        "E kJ",
-        "fuel g",
-        "uniform stretch",
-        "least-energy timing",
-    ] {
-        assert!(text.contains(word), "table lacks '{word}':\n{text}");
-    }
+    let text = ok(&out);
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&study).unwrap()).unwrap();
     let rows = s["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
+    // The table's rows are the JSON's rows, column by column as printed (3 decimals in s, 1 in
+    // kJ, g and %).
+    let header = text
+        .lines()
+        .position(|l| l.trim_start().starts_with("stretch"))
+        .unwrap();
+    let table: Vec<Vec<f64>> = text
+        .lines()
+        .skip(header + 1)
+        .take(rows.len())
+        .map(|l| {
+            l.split('|')
+                .map(|c| c.trim().trim_end_matches('%').trim().parse().unwrap())
+                .collect()
+        })
+        .collect();
+    for (printed, r) in table.iter().zip(rows) {
+        let num = |k: &str| r[k].as_f64().unwrap();
+        let want = [
+            (num("stretch"), 5e-4),
+            (num("baseline_motion_time_s"), 5e-4),
+            (num("motion_time_s"), 5e-4),
+            (num("baseline_energy_kj"), 0.05),
+            (num("baseline_fuel_g"), 0.05),
+            (100.0 * num("baseline_share_open_centre"), 0.05),
+            (num("energy_kj"), 0.05),
+            (num("fuel_g"), 0.05),
+            (100.0 * (num("energy_kj") / num("baseline_energy_kj") - 1.0), 0.05),
+            (100.0 * num("share_open_centre"), 0.05),
+        ];
+        assert_eq!(printed.len(), want.len(), "{text}");
+        for (i, (p, (w, half))) in printed.iter().zip(want).enumerate() {
+            assert!(
+                (p - w).abs() <= half + 1e-9,
+                "column {i}: printed {p}, JSON {w}\n{text}"
+            );
+        }
+    }
     let t_min = v["motion_time_s"].as_f64().unwrap();
     for (r, stretch) in rows.iter().zip([1.0, 1.25]) {
         for key in ["stretch", "motion_time_s", "energy_kj", "fuel_g"] {
@@ -648,7 +744,7 @@ fn plan_json_has_the_pump_energy_and_study_energy_rows_have_their_keys() {
 
     let out = bin()
         .args(["study", "energy"])
-        .arg(preset("example1_pick_and_place.toml"))
+        .arg(example1())
         .args(["--stretch", "0.5"])
         .output()
         .unwrap();
@@ -701,7 +797,8 @@ fn seed_records(file: &Path) {
 
 #[test]
 fn records_list_and_export_write_the_promised_json_keys_and_a_table_with_units() {
-    let (file, json) = (tmp("records.sqlite"), tmp("records.json"));
+    let scratch = Scratch::new("cli");
+    let (file, json) = (scratch.join("records.sqlite"), scratch.join("records.json"));
     let _ = std::fs::remove_file(&file);
     seed_records(&file);
     let out = bin()
@@ -781,16 +878,17 @@ fn records_list_and_export_write_the_promised_json_keys_and_a_table_with_units()
 
 #[test]
 fn records_errors_name_the_trainee_or_the_file() {
-    let file = tmp("records_err.sqlite");
+    let scratch = Scratch::new("cli");
+    let file = scratch.join("records_err.sqlite");
     let _ = std::fs::remove_file(&file);
     seed_records(&file);
     let f = file.to_str().unwrap();
     fails_with(&["records", "export", "Cy", "--records", f], "no trainee named 'Cy'");
-    let missing = tmp("no_records_here.sqlite");
+    let missing = scratch.join("no_records_here.sqlite");
     let m = missing.to_str().unwrap();
     fails_with(&["records", "list", "--records", m], "no records file at");
     assert!(!missing.exists(), "list must not create the file");
-    let junk = tmp("junk.sqlite");
+    let junk = scratch.join("junk.sqlite");
     std::fs::write(&junk, "knots_xyz_m = [[4, 0, 0], [5, 0, 0]]\n".repeat(40)).unwrap();
     let j = junk.to_str().unwrap();
     fails_with(&["records", "list", "--records", j], "is not a records database");
@@ -799,19 +897,18 @@ fn records_errors_name_the_trainee_or_the_file() {
 
 #[test]
 fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
-    let (csv, json) = (tmp("sim.csv"), tmp("sim.json"));
+    let scratch = Scratch::new("cli");
+    let (csv, json) = (scratch.join("sim.csv"), scratch.join("sim.json"));
     let out = bin()
         .args(["simulate", "--feedback", "pi", "--payload", "500"])
-        .arg(preset("example1_pick_and_place.toml"))
+        .arg(example1())
         .arg("--csv")
         .arg(&csv)
         .arg("--json")
         .arg(&json)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let stdout = String::from_utf8(out.stdout).unwrap();
-    assert!(stdout.contains("grapple deviation"), "{stdout}");
+    let stdout = ok(&out);
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -861,6 +958,27 @@ fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
         .fold(0.0, f64::max);
     assert!(v["max_pressure_mpa"].as_f64().unwrap() >= p_max - 1e-6);
     assert!(v["energy_kj"].as_f64().unwrap() > 0.0 && v["fuel_g"].as_f64().unwrap() > 0.0);
+    // The summary prints the JSON's figures, rounded as printed (1 decimal in mm, kJ and g, 2 in
+    // MPa).
+    let num = |k: &str| v[k].as_f64().unwrap();
+    let printed = figures(&stdout, "grapple deviation:");
+    let want = [
+        num("max_deviation_mm"),
+        num("rms_deviation_mm"),
+        num("end_deviation_mm"),
+    ];
+    assert_eq!(printed.len(), 3, "{stdout}");
+    for (p, w) in printed.iter().zip(want) {
+        assert!(
+            (p - w).abs() <= 0.05 + 1e-9,
+            "deviation printed {p} mm, JSON {w} mm\n{stdout}"
+        );
+    }
+    let printed = figures(&stdout, "highest pressure:");
+    assert!((printed[0] - num("max_pressure_mpa")).abs() <= 0.005 + 1e-9, "{stdout}");
+    let printed = figures(&stdout, "pump energy:");
+    assert!((printed[0] - num("energy_kj")).abs() <= 0.05 + 1e-9, "{stdout}");
+    assert!((printed[1] - num("fuel_g")).abs() <= 0.05 + 1e-9, "{stdout}");
     let bad = bin()
         .args(["simulate", "example1_pick_and_place", "--feedback", "pd"])
         .output()
@@ -876,6 +994,7 @@ fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
 #[cfg(feature = "gui")]
 #[test]
 fn replay_flies_a_scripted_teleop_run_and_stores_its_score_card() {
+    let scratch = Scratch::new("cli");
     use hydroplan::app::teleop::{REST_SPEED_RAD_S, substeps};
     use hydroplan_core::Machine;
     use hydroplan_core::teleop::{TeleopState, teleop_step};
@@ -902,7 +1021,7 @@ fn replay_flies_a_scripted_teleop_run_and_stores_its_score_card() {
         assert!(coast < 2000, "the swing never came to rest");
     }
     let (a, b) = (m.forward(&q0), m.forward(&s.q));
-    let dir = tmp("replay_run");
+    let dir = scratch.join("replay_run");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let preset = dir.join("swing.toml");

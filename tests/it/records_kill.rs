@@ -4,12 +4,14 @@
 //! file opens clean and passes SQLite's integrity check. The child is this test binary run again
 //! on the ignored test `child_writes_runs_until_killed`.
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use hydroplan::records::{NewRun, Records};
 use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreCard, ScoreOptions, score};
+
+use crate::common::{self, Scratch, xorshift};
 
 /// Names the records file the child writes to.
 const WRITER_ENV: &str = "HYDROPLAN_RECORDS_KILL_FILE";
@@ -60,44 +62,27 @@ fn child_writes_runs_until_killed() {
 /// Starts the writer for `round` and kills it once it has reported `after` commits; returns how
 /// many it reported.
 fn run_and_kill(file: &Path, round: usize, after: usize) -> usize {
-    let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["child_writes_runs_until_killed", "--exact", "--ignored", "--nocapture"])
+    // The writer by its full name in this binary (`module_path!()` is `it::records_kill`, the
+    // test's name drops the crate), so `--exact` matches it alone.
+    let module = module_path!().split_once("::").map_or("", |(_, m)| m);
+    let mut writer = Command::new(std::env::current_exe().unwrap());
+    writer
+        .arg(format!("{module}::child_writes_runs_until_killed"))
+        .args(["--exact", "--ignored", "--nocapture"])
         .env(WRITER_ENV, file)
-        .env("HYDROPLAN_RECORDS_KILL_ROUND", round.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let out = child.stdout.take().unwrap();
-    let mut seen = 0;
-    for line in BufReader::new(out).lines() {
-        let Ok(line) = line else { break };
-        if line.starts_with("committed ") {
-            seen += 1;
-            if seen >= after {
-                break;
-            }
-        }
-    }
-    child.kill().unwrap(); // SIGKILL on Unix
-    child.wait().unwrap();
-    seen
+        .env("HYDROPLAN_RECORDS_KILL_ROUND", round.to_string());
+    common::run_and_kill(writer, after, |l| l.starts_with("committed "))
 }
 
 #[test]
 fn sigkill_mid_stream_keeps_every_committed_run_and_the_file_opens_clean() {
-    let dir = std::env::temp_dir().join(format!("hydroplan-records-kill-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("records-kill");
     let file = dir.join("records.sqlite");
     let mut rng = 0x9e37_79b9_7f4a_7c15u64;
     let mut reported_total = 0;
     let rounds = 12;
     for round in 0..rounds {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        let after = 1 + (rng % 80) as usize;
+        let after = 1 + (xorshift(&mut rng) % 80) as usize;
         let reported = run_and_kill(&file, round, after);
         assert_eq!(reported, after, "round {round}: the writer ended before the kill");
         reported_total += reported;

@@ -1,6 +1,6 @@
 //! Bad input gets a typed error naming the problem: never a panic.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -23,16 +23,9 @@ fn run(knots: Knots, payload: f64) -> Result<hydroplan_core::Plan, Error> {
     )
 }
 
-fn ex1() -> Vec<[f64; 3]> {
-    let Knots::Cartesian(k) = common::preset("example1_pick_and_place.toml").knots else {
-        panic!()
-    };
-    k
-}
-
 #[test]
 fn unreachable_knot() {
-    let mut k = ex1();
+    let mut k = common::example1_xyz();
     k[3] = [15.0, 0.0, 0.0];
     let e = run(Knots::Cartesian(k), 0.0).unwrap_err();
     assert!(matches!(e, Error::Unreachable { knot: 3, .. }), "{e}");
@@ -58,10 +51,10 @@ fn joint_limit() {
 #[test]
 fn too_few_knots_and_duplicates() {
     assert!(matches!(
-        run(Knots::Cartesian(vec![ex1()[0]]), 0.0),
+        run(Knots::Cartesian(vec![common::example1_xyz()[0]]), 0.0),
         Err(Error::TooFewKnots { count: 1 })
     ));
-    let mut k = ex1();
+    let mut k = common::example1_xyz();
     k[2] = k[1];
     assert!(matches!(
         run(Knots::Cartesian(k), 0.0),
@@ -71,7 +64,7 @@ fn too_few_knots_and_duplicates() {
 
 #[test]
 fn nan_and_infinite_numbers() {
-    let mut k = ex1();
+    let mut k = common::example1_xyz();
     k[4][1] = f64::NAN;
     assert!(matches!(
         run(Knots::Cartesian(k.clone()), 0.0),
@@ -80,7 +73,7 @@ fn nan_and_infinite_numbers() {
     k[4][1] = f64::INFINITY;
     assert!(matches!(run(Knots::Cartesian(k), 0.0), Err(Error::NotFinite { .. })));
     assert!(matches!(
-        run(Knots::Cartesian(ex1()), f64::NAN),
+        run(Knots::Cartesian(common::example1_xyz()), f64::NAN),
         Err(Error::NotFinite { .. })
     ));
 }
@@ -88,14 +81,14 @@ fn nan_and_infinite_numbers() {
 #[test]
 fn negative_payload() {
     assert!(matches!(
-        run(Knots::Cartesian(ex1()), -1.0),
+        run(Knots::Cartesian(common::example1_xyz()), -1.0),
         Err(Error::NegativePayload { .. })
     ));
 }
 
 #[test]
 fn payload_the_machine_cannot_lift() {
-    let e = run(Knots::Cartesian(ex1()), 40_000.0).unwrap_err();
+    let e = run(Knots::Cartesian(common::example1_xyz()), 40_000.0).unwrap_err();
     match &e {
         Error::PayloadTooHeavy {
             pressure_mpa,
@@ -119,7 +112,7 @@ fn bad_options() {
     let r = plan(
         &common::machine(),
         &PlanRequest {
-            knots: Knots::Cartesian(ex1()),
+            knots: Knots::Cartesian(common::example1_xyz()),
             payload_kg: 0.0,
             options: PlanOptions {
                 mu: -1.0,
@@ -137,7 +130,7 @@ fn crossover_asked_of_a_machine_without_crossover_valves() {
     let mut m = common::machine();
     m.hydraulics.crossover = None;
     let req = PlanRequest {
-        knots: Knots::Cartesian(ex1()),
+        knots: Knots::Cartesian(common::example1_xyz()),
         payload_kg: 0.0,
         options: PlanOptions {
             crossover: Some(true),

@@ -1,7 +1,7 @@
 //! The route search (Sec. 5.2's candidate paths): global on its roadmap, never slower than the
 //! taught path, and able to find a way where the taught path collides.
 
-mod common;
+use crate::common;
 
 use hydroplan_core::collision::Cell;
 use hydroplan_core::kinematics::Joints;

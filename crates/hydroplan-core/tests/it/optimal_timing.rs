@@ -2,7 +2,7 @@
 //! never slower than the constant scaling, feasible at every reported sample, and how often
 //! some limit is active; bad input to the new options.
 
-mod common;
+use crate::common;
 
 use approx::assert_relative_eq;
 use hydroplan_core::topp::{self, BoxLimits, Grid, Limits, TimingOptions};
@@ -58,9 +58,19 @@ fn box_law_respects_the_boxes_and_passes_every_knot() {
             worst = worst.max(v.abs() / vl).max(a.abs() / al);
         }
     }
-    // Enforced at both ends of every interval; inside, within the discretization error (measured
-    // 1.7 %, near the rest-to-rest ends where ṡ changes fastest).
-    assert!(worst < 1.02, "worst box ratio {worst}");
+    // Enforced at both ends of every grid interval. Inside one, the law's own states ask at most
+    // the λ of eq. (3.6) that `box_lambdas` gives for that interval (a velocity ratio ≤ λ, an
+    // acceleration ratio ≤ λ², as `box_lambdas_are_the_motions_own_inside_every_grid_interval`
+    // checks): the discretization's own error bound, not a figure from one run.
+    let lambda = topp::box_lambdas(&tr, &law, &b)
+        .unwrap()
+        .into_iter()
+        .fold(1.0, f64::max);
+    assert!(
+        worst <= lambda * lambda * (1.0 + 1e-9),
+        "worst box ratio {worst} beyond λ² = {}",
+        lambda * lambda
+    );
     for (k, s) in tr.knot_times().iter().enumerate() {
         let q = topp::state_at(&tr, &law, law.time_at(*s)).pos;
         for j in 0..3 {
@@ -69,20 +79,13 @@ fn box_law_respects_the_boxes_and_passes_every_knot() {
     }
 }
 
-fn example1(payload: f64, timing: Timing) -> (Machine, Plan) {
-    let m = common::machine();
-    let p = common::preset("example1_pick_and_place.toml");
-    let req = PlanRequest {
-        knots: p.knots,
-        payload_kg: payload,
-        options: PlanOptions {
-            timing,
-            ..PlanOptions::default()
-        },
-        ..PlanRequest::default()
+/// Example 1 at `payload` kg with `timing`.
+fn timed(payload: f64, timing: Timing) -> Plan {
+    let options = PlanOptions {
+        timing,
+        ..PlanOptions::default()
     };
-    let plan = plan(&m, &req, &Progress::none()).unwrap();
-    (m, plan)
+    common::example1(payload, options).unwrap()
 }
 
 /// Share of samples at which some limit is active: the pump flow within 0.1 % of what the pump
@@ -113,7 +116,7 @@ fn active_share(m: &Machine, p: &Plan, jerk: Option<[f64; 3]>) -> f64 {
 #[test]
 fn optimal_timing_is_faster_feasible_and_resampled_in_time() {
     for kg in hydroplan_core::planner::STUDY_PAYLOADS_KG {
-        let (m, p) = example1(kg, Timing::Optimal);
+        let (m, p) = (common::machine(), timed(kg, Timing::Optimal));
         assert_eq!(p.timing, Timing::Optimal);
         assert!(
             p.duration() < 0.98 * p.constant_scaling_time_s,
@@ -184,7 +187,7 @@ fn some_limit_is_active_most_of_the_time_unloaded() {
         let a_opt = active_share(&m, &p, None);
         assert!(a_opt >= 0.8, "{kg} kg: active share {a_opt}");
     }
-    let (_, c) = example1(0.0, Timing::Constant);
+    let c = timed(0.0, Timing::Constant);
     let a_const = active_share(&m, &c, None);
     assert!(a_const < 0.05, "constant scaling active share {a_const}");
 }
@@ -201,7 +204,7 @@ fn some_limit_is_active_most_of_the_time_with_the_jerk_bound() {
     let m = common::machine();
     let bound = m.joint_jerk_limit;
     for kg in hydroplan_core::planner::STUDY_PAYLOADS_KG {
-        let (_, p) = example1(kg, Timing::Optimal);
+        let p = timed(kg, Timing::Optimal);
         assert!(
             p.timing_law().is_jerk_bounded(),
             "{kg} kg: the jerk-bounded law was not the one reported"

@@ -2,54 +2,24 @@
 //! colours present) and to SVG (parses, axis labels and a line per series), the errors a user
 //! can make named, and the file written whole or not at all. Run as a user runs it.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
 use hydroplan::figure::{SIZE, palette};
 use plotters::style::RGBColor;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hydroplan"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn preset() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/example1_pick_and_place.toml")
-}
-
-/// A fresh folder of this test's own.
-fn dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hydroplan-figure-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{Scratch, bin, example1, ok, refused};
 
 /// `hydroplan figure example1 --plot PLOT --out OUT EXTRA…`.
 fn figure(plot: &str, out: &Path, extra: &[&str]) -> Output {
     bin()
         .arg("figure")
-        .arg(preset())
+        .arg(example1())
         .args(["--plot", plot, "--out"])
         .arg(out)
         .args(extra)
         .output()
         .unwrap()
-}
-
-fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn refused(out: &Output) -> String {
-    assert!(
-        !out.status.success(),
-        "succeeded: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// The RGB pixels of a PNG, with its size.
@@ -74,7 +44,7 @@ fn share(px: &[[u8; 3]], c: RGBColor) -> f64 {
 /// Draws `plot` to PNG and checks: the stated size, many colours (text, anti-aliased), and each
 /// of `colours` in at least `least` of the pixels.
 fn png_check(plot: &str, colours: &[(&str, RGBColor)], least: f64) {
-    let d = dir(&format!("png-{plot}"));
+    let d = Scratch::new(&format!("figure-png-{plot}"));
     let out = d.join(format!("{plot}.png"));
     let text = ok(&figure(plot, &out, &[]));
     assert!(text.contains(&out.display().to_string()), "{text}");
@@ -90,7 +60,6 @@ fn png_check(plot: &str, colours: &[(&str, RGBColor)], least: f64) {
         let s = share(&px, *c);
         assert!(s >= least, "{plot}: {name} in {s:.5} of the pixels, fewer than {least}");
     }
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 const JOINTS: [(&str, RGBColor); 3] = [
@@ -183,7 +152,7 @@ fn hex(c: RGBColor) -> String {
 /// a text of it (or a gauge's name before its value, `name: value`), and each of `series` is
 /// drawn as a line of many points in its colour.
 fn svg_check(plot: &str, labels: &[&str], series: &[(&str, RGBColor)]) -> Svg {
-    let d = dir(&format!("svg-{plot}"));
+    let d = Scratch::new(&format!("figure-svg-{plot}"));
     let out = d.join(format!("{plot}.svg"));
     ok(&figure(plot, &out, &[]));
     let s = svg(&out);
@@ -214,7 +183,6 @@ fn svg_check(plot: &str, labels: &[&str], series: &[(&str, RGBColor)]) -> Svg {
             hex(*c)
         );
     }
-    std::fs::remove_dir_all(&d).unwrap();
     s
 }
 
@@ -312,7 +280,7 @@ fn gauge(s: &Svg, name: &str) -> String {
 
 #[test]
 fn the_gauges_at_a_given_instant_show_the_plans_sample_there_and_the_cursor_stands_there() {
-    let d = dir("at");
+    let d = Scratch::new("figure-at");
     let (out, csv) = (d.join("g.svg"), d.join("plan.csv"));
     let at = 1.5;
     let text = ok(&figure(
@@ -342,12 +310,11 @@ fn the_gauges_at_a_given_instant_show_the_plans_sample_there_and_the_cursor_stan
     let s = svg(&out);
     assert!(s.texts.iter().any(|t| t == "t = 1.50 s"), "{:?}", s.texts);
     assert!(s.lines.iter().any(|l| l.0 == hex(palette::CURSOR)));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn the_gauges_default_to_the_instant_demanding_the_most_of_one_pump() {
-    let d = dir("busiest");
+    let d = Scratch::new("figure-busiest");
     let (out, csv) = (d.join("g.svg"), d.join("plan.csv"));
     let text = ok(&figure("gauges", &out, &["--csv", csv.to_str().unwrap()]));
     assert!(text.contains("busiest instant"), "{text}");
@@ -367,12 +334,11 @@ fn the_gauges_default_to_the_instant_demanding_the_most_of_one_pump() {
         "{} L/min at {t} s, {most} at most",
         need(row)
     );
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn plan_flags_reach_the_figure() {
-    let d = dir("flags");
+    let d = Scratch::new("figure-flags");
     let out = d.join("v.svg");
     ok(&figure(
         "velocities",
@@ -387,12 +353,11 @@ fn plan_flags_reach_the_figure() {
     );
     // The constant scaling is the motion shown: no second, dashed timing.
     assert!(!s.texts.iter().any(|t| t.contains("constant λ")), "{:?}", s.texts);
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn an_unknown_plot_is_refused_naming_it_and_the_plots() {
-    let d = dir("bad-plot");
+    let d = Scratch::new("figure-bad-plot");
     let out = d.join("x.png");
     let e = refused(&figure("pressure", &out, &[]));
     assert!(
@@ -400,24 +365,22 @@ fn an_unknown_plot_is_refused_naming_it_and_the_plots() {
         "{e}"
     );
     assert!(!out.exists());
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn an_unknown_extension_is_refused_naming_it() {
-    let d = dir("bad-ext");
+    let d = Scratch::new("figure-bad-ext");
     for (name, ext) in [("x.jpg", ".jpg"), ("x", "none")] {
         let out = d.join(name);
         let e = refused(&figure("flows", &out, &[]));
         assert!(e.contains(ext) && e.contains(".png") && e.contains(".svg"), "{e}");
         assert!(!out.exists());
     }
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn an_instant_outside_the_plan_is_refused_and_the_old_file_kept() {
-    let d = dir("bad-at");
+    let d = Scratch::new("figure-bad-at");
     let out = d.join("g.png");
     std::fs::write(&out, b"the old figure").unwrap();
     for at in ["999", "-0.5", "NaN"] {
@@ -430,12 +393,11 @@ fn an_instant_outside_the_plan_is_refused_and_the_old_file_kept() {
     assert_eq!(std::fs::read(&out).unwrap(), b"the old figure");
     let names: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names, vec![std::ffi::OsString::from("g.png")]);
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn a_figure_that_cannot_be_written_leaves_no_part_of_a_file() {
-    let d = dir("unwritable");
+    let d = Scratch::new("figure-unwritable");
     // A folder stands where the file would go: the rename over it fails.
     let out = d.join("taken.svg");
     std::fs::create_dir(&out).unwrap();
@@ -448,13 +410,12 @@ fn a_figure_that_cannot_be_written_leaves_no_part_of_a_file() {
     let out = d.join("missing/f.png");
     let e = refused(&figure("flows", &out, &[]));
     assert!(e.contains("missing/f.png"), "{e}");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn a_preset_named_with_xml_characters_still_gives_an_svg_that_parses() {
-    let d = dir("xml-name");
-    let text = std::fs::read_to_string(preset()).unwrap();
+    let d = Scratch::new("figure-xml-name");
+    let text = std::fs::read_to_string(example1()).unwrap();
     let renamed: String = text
         .lines()
         .map(|l| {
@@ -479,5 +440,4 @@ fn a_preset_named_with_xml_characters_still_gives_an_svg_that_parses() {
     ok(&run);
     let s = svg(&out);
     assert!(s.texts[0].contains(r#"Cell <A> & "B""#), "{:?}", s.texts[0]);
-    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -2,23 +2,9 @@
 //! sample keeps the minimum margin, a payload that tips the machine at rest is a typed error
 //! naming the knot, and the option is checked.
 
-mod common;
+use crate::common;
 
 use hydroplan_core::{Error, JointState, Knots, LambdaMethod, PlanOptions, PlanRequest, Progress, plan, validate};
-
-fn example1(payload_kg: f64, options: PlanOptions) -> Result<hydroplan_core::Plan, Error> {
-    let p = common::preset("example1_pick_and_place.toml");
-    plan(
-        &common::machine(),
-        &PlanRequest {
-            knots: p.knots,
-            payload_kg,
-            options,
-            ..PlanRequest::default()
-        },
-        &Progress::none(),
-    )
-}
 
 fn min_margin(p: &hydroplan_core::Plan) -> f64 {
     p.samples().iter().map(|s| s.tip_margin).fold(f64::INFINITY, f64::min)
@@ -36,7 +22,7 @@ fn the_margin_holds_at_every_sample_of_a_5000_kg_plan() {
         max_evaluations: 150,
         ..PlanOptions::default()
     };
-    let free = example1(
+    let free = common::example1(
         5000.0,
         PlanOptions {
             min_tip_margin: None,
@@ -65,7 +51,7 @@ fn the_margin_holds_at_every_sample_of_a_5000_kg_plan() {
     );
     let min = min_margin(&free) + 0.25 * (at_rest - min_margin(&free));
     for lambda in [LambdaMethod::Exact, LambdaMethod::OneShot] {
-        let p = example1(
+        let p = common::example1(
             5000.0,
             PlanOptions {
                 min_tip_margin: Some(min),
@@ -98,7 +84,7 @@ fn the_margin_holds_at_every_sample_of_a_5000_kg_plan() {
         }
     }
     // The default minimum, 0.1, at the same payload.
-    let p = example1(5000.0, quick).unwrap();
+    let p = common::example1(5000.0, quick).unwrap();
     assert!(min_margin(&p) >= 0.1 - 1e-9);
 }
 

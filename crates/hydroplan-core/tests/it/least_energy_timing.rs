@@ -3,7 +3,7 @@
 //! mechanical work, and the least-energy law keeps the limits at every grid point, lasts the
 //! duration asked for and spends no more than the uniformly stretched law.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 
@@ -12,19 +12,14 @@ use hydroplan_core::energy::{plan_energy, pump_power_w};
 use hydroplan_core::planner::energy_study::{TIME_BUCKETS, energy_graph, law_energy};
 use hydroplan_core::planner::{STUDY_STRETCHES, study_energy};
 use hydroplan_core::topp::Limits;
-use hydroplan_core::{Plan, PlanRequest, Progress, plan};
-
-fn example1(payload_kg: f64) -> (hydroplan_core::Machine, Plan) {
-    let m = common::machine();
-    let p = common::preset("example1_pick_and_place.toml");
-    let req = PlanRequest::new(p.knots, payload_kg);
-    let plan = plan(&m, &req, &Progress::none()).unwrap();
-    (m, plan)
-}
+use hydroplan_core::{PlanOptions, PlanRequest, Progress, plan};
 
 #[test]
 fn plan_energy_is_the_trapezoid_of_pump_power_and_driving_actuators_get_the_linkage_work() {
-    let (m, p) = example1(500.0);
+    let (m, p) = (
+        common::machine(),
+        common::example1(500.0, PlanOptions::default()).unwrap(),
+    );
     let e = plan_energy(&m, &p);
     let s = p.samples();
     let (mut hand, mut fuel) = (0.0, 0.0);
@@ -80,7 +75,10 @@ fn least_energy_law_keeps_the_limits_lasts_the_duration_and_spends_no_more_than_
 }
 
 fn least_energy_case(payload_kg: f64) {
-    let (m, p) = example1(payload_kg);
+    let (m, p) = (
+        common::machine(),
+        common::example1(payload_kg, PlanOptions::default()).unwrap(),
+    );
     let cancel = AtomicBool::new(false);
     let stretches = STUDY_STRETCHES;
     let graph = energy_graph(&m, &p, &stretches, &cancel).unwrap();
@@ -152,7 +150,10 @@ fn least_energy_case(payload_kg: f64) {
 
 #[test]
 fn stretches_below_one_and_plain_boxes_are_refused() {
-    let (m, p) = example1(0.0);
+    let (m, p) = (
+        common::machine(),
+        common::example1(0.0, PlanOptions::default()).unwrap(),
+    );
     let cancel = AtomicBool::new(false);
     let err = study_energy(&m, &p, &[1.0, 0.9], &cancel, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("stretch"), "{err}");
