@@ -501,11 +501,17 @@ fn verbose_is_accepted_on_either_side_of_the_command_and_keeps_stdout_the_summar
     };
     let (quiet, quiet_err) = summary(&[], &[]);
     assert!(quiet.iter().any(|l| l.contains("motion time:")), "{quiet:?}");
-    let is_event = |l: &str| {
+    // An event line: its level first, after any colour codes (ESC [ … m).
+    let level = |l: &str| -> Option<&'static str> {
+        let mut l = l.trim_start();
+        while let Some(rest) = l.strip_prefix("\u{1b}[") {
+            l = rest.split_once('m').map_or("", |(_, after)| after);
+        }
         ["ERROR", "WARN", "INFO", "DEBUG", "TRACE"]
-            .iter()
-            .any(|level| l.trim_start().starts_with(level))
+            .into_iter()
+            .find(|level| l.trim_start().starts_with(level))
     };
+    let is_event = |l: &str| level(l).is_some();
     assert!(quiet_err.lines().all(is_event), "stderr without -v: {quiet_err}");
     for (before, after) in [(&["-v"][..], &[][..]), (&[][..], &["-vv"][..])] {
         let (text, err) = summary(before, after);
@@ -515,7 +521,15 @@ fn verbose_is_accepted_on_either_side_of_the_command_and_keeps_stdout_the_summar
             err.lines().filter(|l| !l.trim().is_empty()).all(is_event),
             "{before:?} {after:?}: stderr holds more than events:\n{err}"
         );
+        // -vv shows the planner's debug events there; without -v none are shown.
+        if after == ["-vv"] {
+            assert!(
+                err.lines().any(|l| level(l) == Some("DEBUG")),
+                "-vv shows no debug event:\n{err}"
+            );
+        }
     }
+    assert!(quiet_err.lines().all(|l| level(l) != Some("DEBUG")), "{quiet_err}");
 }
 
 #[test]

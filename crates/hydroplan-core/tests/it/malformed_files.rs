@@ -308,12 +308,13 @@ fn random_bytes_as_machine_files_give_a_typed_error() {
     }
 }
 
-/// The numbers of a TOML file that are values, each with its key: byte range and the key on the
-/// line of its `=` (the rows of a multi-line array belong to the key above them). Numbers in
-/// comments, table headers and key names are left out.
-fn value_numbers(bytes: &[u8]) -> Vec<(usize, usize, String)> {
+/// The numbers of a TOML file that are values, each with its field: byte range, the key on the
+/// line of its `=` (the rows of a multi-line array belong to the key above them) and the table
+/// it is in (`a.b` of a `[a.b]` header). Numbers in comments, table headers and key names are
+/// left out.
+fn value_numbers(bytes: &[u8]) -> Vec<(usize, usize, String, String)> {
     let mut out = Vec::new();
-    let (mut start, mut key, mut depth) = (0, String::new(), 0i32);
+    let (mut start, mut key, mut table, mut depth) = (0, String::new(), String::new(), 0i32);
     for line in bytes.split_inclusive(|c| *c == b'\n') {
         let code = &line[..line.iter().position(|c| *c == b'#').unwrap_or(line.len())];
         let text = String::from_utf8_lossy(code);
@@ -324,13 +325,22 @@ fn value_numbers(bytes: &[u8]) -> Vec<(usize, usize, String)> {
             eq + 1
         } else {
             // A table header or a blank line.
+            let t = text.trim();
+            if let Some(name) = t.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+                table = name.trim_matches(['[', ']']).trim().to_string();
+            }
             code.len()
         };
         let value = &code[value_from..];
         depth += value.iter().filter(|c| **c == b'[').count() as i32;
         depth -= value.iter().filter(|c| **c == b']').count() as i32;
         for (s, e) in numbers(value) {
-            out.push((start + value_from + s, start + value_from + e, key.clone()));
+            out.push((
+                start + value_from + s,
+                start + value_from + e,
+                key.clone(),
+                table.clone(),
+            ));
         }
         start += line.len();
     }
@@ -338,8 +348,9 @@ fn value_numbers(bytes: &[u8]) -> Vec<(usize, usize, String)> {
 }
 
 /// Only values replaced by numbers or number-like words (the file still parses as TOML, or is a
-/// syntax error with its position): where validation rejects it, it names the field, the key of
-/// one of the values replaced.
+/// syntax error with its position): where validation rejects it, it names the field, by the key
+/// of one of the values replaced or, for a check across the fields of one table (a valve's
+/// areas), by that table.
 #[test]
 fn substituted_numbers_in_the_hydraulics_file_are_validated() {
     let good = bundled_bytes(HYDRAULICS_FILE);
@@ -348,12 +359,12 @@ fn substituted_numbers_in_the_hydraulics_file_are_validated() {
         prop::collection::vec((any::<usize>(), replacement_number()), 1..=3),
         |subs| {
             let mut b = good.clone();
-            let mut keys = Vec::new();
+            let mut fields = Vec::new();
             for (n, t) in &subs {
                 let values = value_numbers(&b);
-                let (s, e, key) = values[n % values.len()].clone();
+                let (s, e, key, table) = values[n % values.len()].clone();
                 b.splice(s..e, t.bytes());
-                keys.push(key);
+                fields.push((key, table));
             }
             let text = String::from_utf8(b.clone()).unwrap();
             if let Err(e @ Error::Machine { .. }) =
@@ -361,8 +372,10 @@ fn substituted_numbers_in_the_hydraulics_file_are_validated() {
             {
                 let e = e.to_string();
                 prop_assert!(
-                    keys.iter().any(|k| e.contains(k.as_str())),
-                    "{e}\nnames none of the replaced fields {keys:?}"
+                    fields
+                        .iter()
+                        .any(|(k, t)| e.contains(k.as_str()) || (!t.is_empty() && e.contains(&format!("{t}:")))),
+                    "{e}\nnames none of the replaced fields {fields:?}"
                 );
             }
             load_machine(HYDRAULICS_FILE, b)
@@ -373,12 +386,13 @@ fn substituted_numbers_in_the_hydraulics_file_are_validated() {
 #[test]
 fn value_numbers_are_the_values_with_their_keys() {
     let b = b"# 1 comment\n[table2]\na1 = 5 # 7\nrows = [\n  [1, 2.5],\n]\nb = -3\n";
-    let found: Vec<(String, String)> = value_numbers(b)
+    let found: Vec<(String, String, String)> = value_numbers(b)
         .into_iter()
-        .map(|(s, e, k)| (String::from_utf8_lossy(&b[s..e]).into_owned(), k))
+        .map(|(s, e, k, t)| (String::from_utf8_lossy(&b[s..e]).into_owned(), k, t))
         .collect();
     let want = [("5", "a1"), ("1", "rows"), ("2.5", "rows"), ("-3", "b")];
-    assert_eq!(found, want.map(|(v, k)| (v.to_string(), k.to_string())).to_vec());
+    let want = want.map(|(v, k)| (v.to_string(), k.to_string(), "table2".to_string()));
+    assert_eq!(found, want.to_vec());
 }
 
 fn with_hydraulics(from: &str, to: &str) -> Result<Machine, Error> {
