@@ -93,10 +93,10 @@ fn sigkill_mid_stream_keeps_every_committed_run_and_the_file_opens_clean() {
         drop(raw);
         let r = Records::open_existing(&file).unwrap();
         let runs = r.runs_of(&format!("trainee {round}")).unwrap();
-        // Every reported run is there, whole; at most one more (committed before the kill, not
-        // yet reported), and runs are numbered without a gap.
+        // Every reported run is there, whole, and runs are numbered without a gap; the writer
+        // commits on until the signal lands, so runs it had no time to report may follow.
         assert!(
-            runs.len() == reported || runs.len() == reported + 1,
+            runs.len() >= reported,
             "round {round}: {} runs stored, {reported} reported",
             runs.len()
         );
