@@ -31,7 +31,6 @@ use super::teleop::{Teleop, TeleopCommand};
 use super::trainee::{TraineeCommand, TraineeRecords};
 use super::{MachineRes, Notices, PresetsDir};
 use crate::palette::{self, Rgb};
-use crate::units::{deg, lpm, mpa};
 
 mod cell_panel;
 mod compare_panel;
@@ -75,7 +74,7 @@ const WARN: Color32 = color32(palette::WARN);
 const TIP: Color32 = color32(palette::TIP);
 
 /// A palette colour as egui's.
-const fn color32(c: Rgb) -> Color32 {
+pub(super) const fn color32(c: Rgb) -> Color32 {
     Color32::from_rgb(c.0, c.1, c.2)
 }
 

@@ -7,7 +7,8 @@ use hydroplan_core::{Sample, Trajectory};
 use crate::units::{deg, lpm, mpa};
 
 use super::compare_panel::comparison_overlay_ui;
-use super::{AVAILABLE, CLEARANCE, JOINTS, LINE2, TIP, UiState, View, joint_color};
+use super::{AVAILABLE, CLEARANCE, JOINTS, LINE2, TIP, UiState, View, color32, joint_color};
+use crate::palette;
 
 /// The samples the gauges and plots show: the what-if's when one is on, else the plan's.
 pub(super) fn shown_samples<'a>(view: &'a View) -> &'a [Sample] {

@@ -308,7 +308,49 @@ fn random_bytes_as_machine_files_give_a_typed_error() {
     }
 }
 
-/// Only numbers replaced (the file still parses): validation must name the field it rejects.
+/// The numbers of a TOML file that are values, each with its field: byte range, the key on the
+/// line of its `=` (the rows of a multi-line array belong to the key above them) and the table
+/// it is in (`a.b` of a `[a.b]` header). Numbers in comments, table headers and key names are
+/// left out.
+fn value_numbers(bytes: &[u8]) -> Vec<(usize, usize, String, String)> {
+    let mut out = Vec::new();
+    let (mut start, mut key, mut table, mut depth) = (0, String::new(), String::new(), 0i32);
+    for line in bytes.split_inclusive(|c| *c == b'\n') {
+        let code = &line[..line.iter().position(|c| *c == b'#').unwrap_or(line.len())];
+        let text = String::from_utf8_lossy(code);
+        let value_from = if depth > 0 {
+            0
+        } else if let Some(eq) = text.find('=') {
+            key = text[..eq].trim().to_string();
+            eq + 1
+        } else {
+            // A table header or a blank line.
+            let t = text.trim();
+            if let Some(name) = t.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+                table = name.trim_matches(['[', ']']).trim().to_string();
+            }
+            code.len()
+        };
+        let value = &code[value_from..];
+        depth += value.iter().filter(|c| **c == b'[').count() as i32;
+        depth -= value.iter().filter(|c| **c == b']').count() as i32;
+        for (s, e) in numbers(value) {
+            out.push((
+                start + value_from + s,
+                start + value_from + e,
+                key.clone(),
+                table.clone(),
+            ));
+        }
+        start += line.len();
+    }
+    out
+}
+
+/// Only values replaced by numbers or number-like words (the file still parses as TOML, or is a
+/// syntax error with its position): where validation rejects it, it names the field, by the key
+/// of one of the values replaced or, for a check across the fields of one table (a valve's
+/// areas), by that table.
 #[test]
 fn substituted_numbers_in_the_hydraulics_file_are_validated() {
     let good = bundled_bytes(HYDRAULICS_FILE);
@@ -317,12 +359,40 @@ fn substituted_numbers_in_the_hydraulics_file_are_validated() {
         prop::collection::vec((any::<usize>(), replacement_number()), 1..=3),
         |subs| {
             let mut b = good.clone();
+            let mut fields = Vec::new();
             for (n, t) in &subs {
-                apply(&mut b, &Mutation::Number(*n, t.clone()));
+                let values = value_numbers(&b);
+                let (s, e, key, table) = values[n % values.len()].clone();
+                b.splice(s..e, t.bytes());
+                fields.push((key, table));
+            }
+            let text = String::from_utf8(b.clone()).unwrap();
+            if let Err(e @ Error::Machine { .. }) =
+                Machine::parse(&MachineSources::bundled().with(HYDRAULICS_FILE, text))
+            {
+                let e = e.to_string();
+                prop_assert!(
+                    fields
+                        .iter()
+                        .any(|(k, t)| e.contains(k.as_str()) || (!t.is_empty() && e.contains(&format!("{t}:")))),
+                    "{e}\nnames none of the replaced fields {fields:?}"
+                );
             }
             load_machine(HYDRAULICS_FILE, b)
         },
     );
+}
+
+#[test]
+fn value_numbers_are_the_values_with_their_keys() {
+    let b = b"# 1 comment\n[table2]\na1 = 5 # 7\nrows = [\n  [1, 2.5],\n]\nb = -3\n";
+    let found: Vec<(String, String, String)> = value_numbers(b)
+        .into_iter()
+        .map(|(s, e, k, t)| (String::from_utf8_lossy(&b[s..e]).into_owned(), k, t))
+        .collect();
+    let want = [("5", "a1"), ("1", "rows"), ("2.5", "rows"), ("-3", "b")];
+    let want = want.map(|(v, k)| (v.to_string(), k.to_string(), "table2".to_string()));
+    assert_eq!(found, want.to_vec());
 }
 
 fn with_hydraulics(from: &str, to: &str) -> Result<Machine, Error> {
