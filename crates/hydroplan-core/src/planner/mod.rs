@@ -34,10 +34,10 @@ use search::{Found, find_intervals};
 use timing::{Timed, time_motion};
 
 pub use crate::path::Knots;
+pub(crate) use plan::collision_error;
 pub use plan::{
     HistoryPoint, Plan, RunSummary, Sample, evaluate, evaluate_state, input_voltages, sample_at, valve_voltages,
 };
-pub(crate) use plan::collision_error;
 pub use request::{
     Intervals, JerkLimit, LambdaMethod, PlanOptions, PlanRequest, Progress, ProgressEvent, Search, Timing, ValidPath,
     validate,
