@@ -59,9 +59,9 @@ impl FromStr for PlotKind {
 /// The file format, from the output's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
-    /// A bitmap of [`SIZE`] pixels, 8-bit RGB.
+    /// A bitmap of [`SIZE`](super::SIZE) pixels, 8-bit RGB.
     Png,
-    /// A vector drawing of [`SIZE`] user units.
+    /// A vector drawing of [`SIZE`](super::SIZE) user units.
     Svg,
 }
 
