@@ -1,7 +1,7 @@
-//! A motion evaluated on the circuit it is driven with: the machine a plan was made for (its
-//! options' cross-over setting over the file's, the core's [`Machine::for_crossover`]), the
-//! machine teleop drives (the planning options' setting), and the one-shot λ of a motion given
-//! by its samples (Fig. 3.26).
+//! A motion evaluated on the circuit it is driven with: the machine teleop drives (the planning
+//! options' cross-over setting over the file's, the core's [`Machine::for_crossover`]; a plan's
+//! own is [`hydroplan_core::Plan::circuit_machine`]), and the one-shot λ of a motion given by its
+//! samples (Fig. 3.26).
 
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -9,13 +9,7 @@ use std::sync::Arc;
 use hydroplan_core::dynamics::Chain;
 use hydroplan_core::hydraulics::Hydraulics;
 use hydroplan_core::scaling::{Prepared, PreparedSample, cylinder_jacobians};
-use hydroplan_core::{Machine, Plan, Sample};
-
-/// The machine `plan` was made for: the file's, with the cross-overs as the plan's options set
-/// them.
-pub fn plan_machine<'a>(machine: &'a Machine, plan: &Plan) -> Cow<'a, Machine> {
-    machine.for_crossover(plan.options.crossover)
-}
+use hydroplan_core::{Machine, Sample};
 
 /// The machine for a cross-over setting, kept while the setting stays (a machine is cloned only
 /// when the setting overrides the file).

@@ -18,7 +18,7 @@ use hydroplan_core::{
     Error, Intervals, Knots, Machine, Plan, PlanOptions, PlanRequest, Progress, ProgressEvent, Sample, Trajectory,
 };
 
-use super::evaluation::{one_shot_lambda, plan_machine};
+use super::evaluation::one_shot_lambda;
 use super::job::{Crash, Job};
 use super::knots::{PathEdit, TaughtPath};
 use super::{AppSystems, MachineRes, Notices};
@@ -587,7 +587,7 @@ const DEMO_SAMPLES_PER_SEGMENT: usize = 32;
 
 /// The plan shown, with its unloaded comparison and its λ, each on the circuit it was made for.
 fn active_plan_of(machine: &Machine, plan: Arc<Plan>, revision: u64) -> ActivePlan {
-    let circuit = plan_machine(machine, &plan);
+    let circuit = plan.circuit_machine(machine);
     let unloaded = if plan.payload_kg > 0.0 {
         plan.evaluate_with_payload(&circuit, 0.0)
     } else {
@@ -613,7 +613,7 @@ fn active_plan_of(machine: &Machine, plan: Arc<Plan>, revision: u64) -> ActivePl
 /// The plan's timing (as reported: the optimal one when planned so) evaluated with `payload_kg`
 /// on the circuit the plan was made for (its cross-over setting, not only the file's).
 pub fn what_if_of(machine: &Machine, plan: &Plan, payload_kg: f64) -> WhatIfResult {
-    let circuit = plan_machine(machine, plan);
+    let circuit = plan.circuit_machine(machine);
     let samples = plan.evaluate_with_payload(&circuit, payload_kg);
     let min_k = samples.iter().map(|s| s.hydraulics.k).fold(f64::INFINITY, f64::min);
     let lambda = one_shot_lambda(

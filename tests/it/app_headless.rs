@@ -1048,7 +1048,11 @@ fn the_what_if_evaluates_on_the_circuit_the_plan_was_made_for() {
     }
     assert_relative_eq!(w.lambda, plan_lambda, max_relative = 1e-9);
     // The file's circuit gives other figures for the same motion: the override matters here.
-    let on_file = plan.evaluate_with_payload(&file, plan.payload_kg);
+    // (A plan evaluates on its own circuit whatever machine it is given, so the file's circuit is
+    // reached through the same motion with the override taken away.)
+    let mut on_the_file = (*plan).clone();
+    on_the_file.options.crossover = None;
+    let on_file = on_the_file.evaluate_with_payload(&file, plan.payload_kg);
     assert!(
         on_file
             .iter()
@@ -1061,5 +1065,5 @@ fn the_what_if_evaluates_on_the_circuit_the_plan_was_made_for() {
     send(&mut app, PlanCommand::WhatIf(Some(5000.0)));
     let w = app.world().resource::<WhatIf>().current.clone().expect("a what-if");
     assert_eq!(w.samples, plan.evaluate_with_payload(&switched, 5000.0));
-    assert_ne!(w.samples, plan.evaluate_with_payload(&file, 5000.0));
+    assert_ne!(w.samples, on_the_file.evaluate_with_payload(&file, 5000.0));
 }

@@ -245,7 +245,7 @@ fn study_payload_is_slower_with_more_payload() {
 fn study_payload_from_the_optimum_restarts_each_payload_at_its_converted_what_if() {
     let scratch = Scratch::new("cli");
     let run = |from_optimum: bool| -> serde_json::Value {
-        let json = scratch.join(&format!("payload-{from_optimum}.json"));
+        let json = scratch.join(format!("payload-{from_optimum}.json"));
         let mut c = bin();
         c.args(["study", "payload"]).arg(example1()).arg("--json").arg(&json);
         if from_optimum {

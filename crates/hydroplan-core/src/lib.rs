@@ -16,7 +16,7 @@
 //! fluid dynamics, which the thesis leaves out), and [`score`](mod@score): an operator's run
 //! scored against the optimum.
 //!
-//! The modules form layers, each reading only those below it (`tests/module_graph.rs` keeps the
+//! The modules form layers, each reading only those below it (`tests/it/module_graph.rs` keeps the
 //! graph free of circles): the data and the mathematics (`error`, `reference`, `numeric`,
 //! `simplex`, `kinematics`, `spline`, `dynamics`, `actuator`, `path`, `scene`, `preset`); the
 //! circuit, its limits and the arm's geometry (`hydraulics`, `scaling`, `stability`, `teleop`,

@@ -16,7 +16,7 @@ use super::{Fences, SWING_LINK, SWING_MAX, SWING_MIN, Wall};
 /// The distance from the arm to one fence (m), and the arm part nearest it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FenceDistance {
-    /// The fence: [`CEILING`], [`FLOOR`], [`SWING_MIN`], [`SWING_MAX`], a keep-out's name, or
+    /// The fence: [`CEILING`](super::CEILING), [`FLOOR`](super::FLOOR), [`SWING_MIN`], [`SWING_MAX`], a keep-out's name, or
     /// (with the cell, [`Fences::with_cell`]) an obstacle's name or [`GROUND`](crate::collision::GROUND).
     pub name: String,
     /// The arm's link nearest it (URDF name), or [`SWING_LINK`] for the swing sector.

@@ -5,7 +5,7 @@
 //!
 //! Distance to a fence: the ceiling, the floor and every keep-out box are shapes, and the arm's
 //! distance to one is the least signed distance of the arm's collision parts (the grapple and the
-//! links, [`ArmGeometry`]) to it, negative by the penetration depth beyond it. The swing sector is
+//! links, [`ArmGeometry`](crate::collision::ArmGeometry)) to it, negative by the penetration depth beyond it. The swing sector is
 //! an angle: its distance is the angle left to the limit times the grapple's radius from the swing
 //! axis (m), so one braking distance holds for every fence. For teach and teleop the cell's
 //! obstacles and its ground, grown by the clearance margin, are fences too ([`Fences::with_cell`]);

@@ -355,7 +355,7 @@ mod tests {
                 "{name}"
             );
         }
-        let from_disk = Machine::load(&asset_dir()).unwrap();
+        let from_disk = Machine::load(asset_dir()).unwrap();
         let bundled = Machine::bundled().unwrap();
         assert_eq!(from_disk.hydraulics, bundled.hydraulics);
         assert_eq!(from_disk.urdf_path, asset_dir().join(URDF_FILE));

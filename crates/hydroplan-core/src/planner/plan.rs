@@ -354,7 +354,7 @@ pub(crate) fn measure_clearance(
 }
 
 /// Stage 4, check (ours, after Sec. 5.2's work cell): every reported sample's clearance, no
-/// contact between them (`collision.rs` bounds the sweep), and no fence crossed.
+/// contact between them (`collision::swept` bounds the sweep), and no fence crossed.
 pub(super) fn check_motion(input: &PlanInput, timed: &mut Timed) -> Result<()> {
     let (machine, margin_m) = (input.machine, input.req.options.clearance_margin_m);
     let (trajectory, law) = (&timed.trajectory, &timed.law);

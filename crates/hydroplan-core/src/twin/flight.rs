@@ -195,7 +195,7 @@ pub(super) fn initial_state(machine: &Machine, model: &Model, first: &Sample) ->
 /// Flies `plan` through the dynamic model (with the cross-overs as the plan was made), its
 /// spools driven by the plan's open-loop voltages, with `feedback`.
 pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight> {
-    let machine = &*machine.for_crossover(plan.options.crossover);
+    let machine = &*plan.circuit_machine(machine);
     let h = &machine.hydraulics;
     let chain = machine.chain_with_payload(plan.payload_kg.max(0.0));
     let duration = plan.duration();
