@@ -322,6 +322,50 @@ fn fails_with(args: &[&str], needle: &str) {
     assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
 }
 
+/// The payload and cross-over studies set each row's payload and plan the preset's own knots:
+/// the knot study's flags are refused naming them, not ignored.
+#[test]
+fn studies_refuse_the_flags_they_would_ignore() {
+    let e1 = example1();
+    let e1 = e1.to_str().unwrap();
+    fails_with(&["study", "payload", e1, "--payload", "500"], "--payload");
+    fails_with(&["study", "crossover", e1, "--payload", "500"], "--payload");
+    fails_with(&["study", "crossover", e1, "--counts", "4,6"], "--counts");
+    fails_with(&["study", "payload", e1, "--counts", "4"], "--counts");
+}
+
+/// `study crossover --json` writes the rows the table and the CSV print.
+#[test]
+fn study_crossover_writes_json_rows_that_agree_with_its_csv() {
+    let scratch = Scratch::new("cli-crossover");
+    let (csv, json) = (scratch.join("crossover.csv"), scratch.join("crossover.json"));
+    let out = bin()
+        .args(["study", "crossover"])
+        .arg(example1())
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    ok(&out);
+    let rows: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = rows["rows"].as_array().expect("rows");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3);
+    assert_eq!(lines.len(), rows.len());
+    for (row, line) in rows.iter().zip(lines) {
+        let csv: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        // The CSV prints the payload as given and the times to 1e-6 s.
+        assert_eq!(row["payload_kg"].as_f64(), Some(csv[0]));
+        for (key, v) in [("without_s", csv[1]), ("with_s", csv[2])] {
+            let j = row[key].as_f64().unwrap_or_else(|| panic!("{key} in {row}"));
+            assert!((j - v).abs() <= 5e-7, "{key}: JSON {j} against CSV {v}");
+        }
+    }
+}
+
 #[test]
 fn bad_input_gives_one_clear_line_and_exit_code_1() {
     let scratch = Scratch::new("cli");

@@ -64,17 +64,34 @@ pub(super) struct StudyArgs {
     /// Also write the table as CSV here.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
-    /// Payload for `study knots` (kg); overrides the preset's.
+    /// Payload for `study knots` (kg); overrides the preset's. The payload and cross-over
+    /// studies set each row's payload themselves and refuse it.
     #[arg(long, value_name = "KG", allow_hyphen_values = true)]
     payload: Option<f64>,
-    /// Knot counts for `study knots`.
-    #[arg(long, value_name = "N,…", value_delimiter = ',', default_value = "4,6,8,10,14,20")]
-    counts: Vec<usize>,
-    /// Also write the study as JSON here: {"rows": [...]} (`study knots`, `study payload`).
+    /// Knot counts for `study knots` [default: 4,6,8,10,14,20]; the other studies refuse it.
+    #[arg(long, value_name = "N,…", value_delimiter = ',')]
+    counts: Option<Vec<usize>>,
+    /// Also write the study as JSON here: {"rows": [...]}.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
     #[command(flatten)]
     common: Common,
+}
+
+/// Knot counts of `study knots` when `--counts` is not given.
+const KNOT_STUDY_COUNTS: [usize; 6] = [4, 6, 8, 10, 14, 20];
+
+impl StudyArgs {
+    /// Refuses the flags only `study knots` reads, naming them, so a study never ignores one.
+    fn refuse_knot_flags(&self, study: &str) -> Result<()> {
+        if self.payload.is_some() {
+            bail!("study {study} sets each row's payload itself; leave out --payload");
+        }
+        if self.counts.is_some() {
+            bail!("study {study} plans the preset's own knots; --counts is for study knots and study path-error");
+        }
+        Ok(())
+    }
 }
 
 /// `study payload` arguments: the study's, and where each payload's search starts.
@@ -168,11 +185,10 @@ fn print_table_with(
 
 fn study_knots_cmd(files: &Files, a: &StudyArgs) -> Result<()> {
     let (machine, preset) = load(files, &a.preset)?;
-    check_counts(&a.counts)?;
+    let counts = a.counts.as_deref().unwrap_or(&KNOT_STUDY_COUNTS);
+    check_counts(counts)?;
     let req = preset_request(&preset, a.payload.unwrap_or(preset.payload_kg), options(&a.common));
-    let study = with_progress("knot study", |progress| {
-        study_knots(&machine, &req, &a.counts, progress)
-    })?;
+    let study = with_progress("knot study", |progress| study_knots(&machine, &req, counts, progress))?;
     let rows: Vec<(String, Vec<f64>, usize)> = study
         .iter()
         .map(|r| ((r.knots - 1).to_string(), study_row(&r.runs), r.evaluations))
@@ -192,6 +208,7 @@ fn write_rows_json(path: Option<&Path>, rows: &impl serde::Serialize) -> Result<
 }
 
 fn study_payload_cmd(files: &Files, a: &PayloadArgs) -> Result<()> {
+    a.study.refuse_knot_flags("payload")?;
     let (machine, preset) = load(files, &a.study.preset)?;
     // The study sets each row's payload itself.
     let req = preset_request(&preset, 0.0, options(&a.study.common));
@@ -289,6 +306,7 @@ fn study_actuator(files: &Files, a: &ActuatorArgs) -> Result<()> {
 }
 
 fn study_crossover(files: &Files, a: &StudyArgs) -> Result<()> {
+    a.refuse_knot_flags("crossover")?;
     let (machine, preset) = load(files, &a.preset)?;
     if a.common.crossover.is_some() {
         bail!("study crossover plans both circuits; leave out --crossover");
@@ -313,5 +331,5 @@ fn study_crossover(files: &Files, a: &StudyArgs) -> Result<()> {
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         outln!("wrote {}", path.display())?;
     }
-    Ok(())
+    write_rows_json(a.json.as_deref(), &rows)
 }
