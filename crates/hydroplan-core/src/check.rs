@@ -12,7 +12,7 @@ use crate::kinematics::{JOINT_NAMES, Joints};
 use crate::machine::Machine;
 use crate::path::Knots;
 use crate::planner::{PlanRequest, collision_error, v0_lower_bound, validate};
-use crate::spline::{JointState, Trajectory};
+use crate::spline::{JointState, Trajectory, nearest_knot};
 
 /// One knot of the checked path: where it is, its joint angles, and what is wrong with it.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,13 +118,7 @@ pub fn check_path(machine: &Machine, req: &PlanRequest) -> Result<CheckReport> {
         .collect();
     report.samples = samples.len();
     let knot_times = tr.knot_times().to_vec();
-    let nearest = |t: f64| {
-        knot_times
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
-            .map_or(0, |(k, _)| k)
-    };
+    let nearest = |t: f64| nearest_knot(&knot_times, t);
     // The spline between knots may overshoot a limit the knots keep.
     'limits: for (t, s) in &samples {
         for (j, lim) in machine.kinematics.limits.iter().enumerate() {

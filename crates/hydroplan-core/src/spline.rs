@@ -317,6 +317,16 @@ impl Trajectory {
     }
 }
 
+/// The knot passed nearest to time `t` of a motion whose knots are passed at `knot_times`
+/// ([`Trajectory::knot_times`]; 0 for none).
+pub(crate) fn nearest_knot(knot_times: &[f64], t: f64) -> usize {
+    knot_times
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+        .map_or(0, |(k, _)| k)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

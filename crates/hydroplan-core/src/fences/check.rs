@@ -5,7 +5,7 @@ use crate::collision::{first_below, half_travel};
 use crate::error::Error;
 use crate::kinematics::Joints;
 use crate::machine::Machine;
-use crate::spline::JointState;
+use crate::spline::{JointState, nearest_knot};
 
 use super::{FenceDistance, Fences};
 
@@ -90,16 +90,11 @@ pub(crate) fn knot_error(fences: &Fences, machine: &Machine, knot: usize, q: &Jo
 
 /// The error of a fence crossing at time `c.t` of a motion whose knots are passed at `knot_times`.
 pub(crate) fn crossing_error(c: FenceCrossing, knot_times: &[f64]) -> Error {
-    let knot = knot_times
-        .iter()
-        .enumerate()
-        .min_by(|a, b| (a.1 - c.t).abs().total_cmp(&(b.1 - c.t).abs()))
-        .map_or(0, |(k, _)| k);
     Error::FenceCrossed {
         fence: c.fence.name,
         link: c.fence.link,
         t_s: Some(c.t),
-        knot,
+        knot: nearest_knot(knot_times, c.t),
         beyond_m: -c.fence.distance_m,
     }
 }

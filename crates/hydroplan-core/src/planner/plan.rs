@@ -17,7 +17,7 @@ use crate::kinematics::Joints;
 use crate::machine::Machine;
 use crate::path::Knots;
 use crate::scene::Scene;
-use crate::spline::{JointState, Trajectory};
+use crate::spline::{JointState, Trajectory, nearest_knot};
 use crate::topp::{self, TimeLaw};
 
 use super::request::PlanInput;
@@ -378,15 +378,6 @@ pub(super) fn check_motion(input: &PlanInput, timed: &mut Timed) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// The knot passed nearest to time `t` of a motion whose knots are passed at `knot_times` (0 for none).
-fn nearest_knot(knot_times: &[f64], t: f64) -> usize {
-    knot_times
-        .iter()
-        .enumerate()
-        .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
-        .map_or(0, |(k, _)| k)
 }
 
 /// The error of a contact at time `hit.t` of a motion whose knots are passed at `knot_times`.
