@@ -15,10 +15,11 @@ pub(super) fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
     outln!("{name}")?;
     let crossover = p.options.crossover.unwrap_or(machine.hydraulics.crossover_on());
     outln!(
-        "  {} knots, payload {payload} kg, {} λ, cross-overs {}",
+        "  {} knots, payload {payload} kg, {} λ, cross-overs {}, braking {}",
         p.knots_joint.len(),
         p.lambda_method.name(),
-        if crossover { "on" } else { "off" }
+        if crossover { "on" } else { "off" },
+        p.options.braking.name()
     )?;
     outln!(
         "  lower bound V0' (3.48):  {} s (sum {:.3} s)",

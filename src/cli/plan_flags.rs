@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
+use hydroplan_core::hydraulics::Braking;
 use hydroplan_core::preset::KnotTolerance;
 use hydroplan_core::{
     BoxLimits, Intervals, JerkLimit, Knots, LambdaMethod, Machine, Plan, PlanOptions, PlanRequest, Preset, Progress,
@@ -30,6 +31,18 @@ pub(super) struct Common {
     /// Cross-over valves (Sec. 2.1) on or off, overriding the machine file's `[crossover] enabled`.
     #[arg(long, value_enum, value_name = "on|off")]
     pub(super) crossover: Option<OnOff>,
+    /// How an overrunning load is braked: ports (the outlet orifice holds it, within the port
+    /// reliefs and the make-up valves' reach) or free (the thesis's reading: the inlet clamped at
+    /// tank pressure, braking unbounded).
+    #[arg(long, value_enum, default_value_t = BrakingArg::Ports)]
+    pub(super) braking: BrakingArg,
+}
+
+/// `--braking` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(super) enum BrakingArg {
+    Ports,
+    Free,
 }
 
 /// `--crossover` values.
@@ -192,6 +205,10 @@ pub(super) fn options(common: &Common) -> PlanOptions {
             common.min_tip_margin.or(d.min_tip_margin)
         },
         crossover: common.crossover.map(|c| c == OnOff::On),
+        braking: match common.braking {
+            BrakingArg::Ports => Braking::Ports,
+            BrakingArg::Free => Braking::Free,
+        },
         ..d
     }
 }

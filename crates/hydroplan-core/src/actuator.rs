@@ -42,6 +42,8 @@ pub struct Cylinder {
     pub retracted_length: f64,
     /// Stroke (m).
     pub stroke: f64,
+    /// Port relief setting on either cylinder line (Pa): what bounds the braking pressure.
+    pub port_relief: f64,
 }
 
 impl Cylinder {
@@ -131,8 +133,11 @@ pub struct SwingMotor {
     pub displacement: f64,
     /// Gear reduction n from motor to cab.
     pub gear_ratio: f64,
-    /// Swing circuit relief pressure (Pa).
+    /// Swing circuit (port) relief pressure (Pa).
     pub relief: f64,
+    /// Mechanical efficiency η of motor and gear: driving delivers η n D_m ΔP, braking takes
+    /// n D_m ΔP / η (ours, beyond eq. 2.20's lossless motor).
+    pub mechanical_efficiency: f64,
 }
 
 impl SwingMotor {
@@ -142,19 +147,32 @@ impl SwingMotor {
         self.displacement * self.gear_ratio * theta_dot.abs()
     }
 
-    /// Motor flow Q = D_m n θ̇ (eqs. 2.18, 2.21) and the pressure rise τ/D_m with τ = T/n (2.19, 2.20).
+    /// The pressure rise across the motor for cab torque T in the direction of motion `dir`
+    /// (eqs. 2.19, 2.20 with τ = T / n): driving (dir T ≥ 0) ΔP = dir τ / (η D_m), braking
+    /// ΔP = dir τ η / D_m (negative: the load drives the motor).
+    #[inline]
+    pub fn pressure_rise(&self, dir: f64, torque: f64) -> f64 {
+        let along = dir * torque / self.gear_ratio / self.displacement;
+        if along >= 0.0 {
+            along / self.mechanical_efficiency
+        } else {
+            along * self.mechanical_efficiency
+        }
+    }
+
+    /// Motor flow Q = D_m n θ̇ (eqs. 2.18, 2.21) and the pressure rise of
+    /// [`SwingMotor::pressure_rise`]; held still, the driving pressure |τ| / (η D_m).
     #[inline]
     pub fn demand(&self, theta_dot: f64, torque: f64, p_tank: f64) -> Demand {
         let q = self.inflow(theta_dot);
-        let tau = torque / self.gear_ratio;
         let dir = if theta_dot >= 0.0 { 1.0 } else { -1.0 };
         Demand {
             q_in: q,
             q_out: q,
-            p_load: dir * tau / self.displacement,
+            p_load: self.pressure_rise(dir, torque),
             area_ratio: 1.0,
             moving: theta_dot != 0.0,
-            p_hold: (tau / self.displacement).abs() + p_tank,
+            p_hold: self.pressure_rise(1.0, torque.abs()) + p_tank,
         }
     }
 }
@@ -177,6 +195,7 @@ mod tests {
             delta2: (-57f64).to_radians(),
             retracted_length: 1.909,
             stroke: 1.19,
+            port_relief: 36.8e6,
         }
     }
 
@@ -227,9 +246,25 @@ mod tests {
             displacement: 150e-6 / std::f64::consts::TAU,
             gear_ratio: 200.0,
             relief: 25e6,
+            mechanical_efficiency: 0.9,
         };
         let d = m.demand(0.5, 4e4, 0.0);
         assert_relative_eq!(d.q_in, m.displacement * 200.0 * 0.5);
-        assert_relative_eq!(d.p_load * m.displacement * m.gear_ratio, 4e4, max_relative = 1e-12);
+        // Driving: the motor delivers η n D_m ΔP.
+        assert_relative_eq!(
+            0.9 * d.p_load * m.displacement * m.gear_ratio,
+            4e4,
+            max_relative = 1e-12
+        );
+        // Braking (the load drives the motor): n D_m ΔP / η absorbs the cab's torque.
+        let b = m.demand(0.5, -4e4, 0.0);
+        assert_relative_eq!(
+            b.p_load * m.displacement * m.gear_ratio / 0.9,
+            -4e4,
+            max_relative = 1e-12
+        );
+        // Swinging the other way the roles swap.
+        let back = m.demand(-0.5, -4e4, 0.0);
+        assert_relative_eq!(back.p_load, d.p_load, max_relative = 1e-12);
     }
 }

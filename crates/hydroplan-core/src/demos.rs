@@ -430,7 +430,7 @@ mod tests {
                 let tol = 1e-6 * lpm(h.q_pump).max(1.0);
                 // Pump 1: Q = Q_i + Q_e through the boom valve, eq. (3.12).
                 assert!(
-                    (lpm(h.q_pump) - lpm(s.q_desired[1] + bo.q_bypass)).abs() < tol,
+                    (lpm(h.q_pump) - lpm(s.q_desired[1] - bo.q_makeup + bo.q_bypass)).abs() < tol,
                     "{} {} kg t={}: boom line",
                     r.demo,
                     r.payload_kg,
@@ -438,16 +438,16 @@ mod tests {
                 );
                 // Pump 2: Q = Q_i1 + Q_e1 (3.25) at the swing valve, Q_e1 = Q_i2 + Q_e2 (3.31).
                 assert!(
-                    (lpm(h.q_pump) - lpm(s.q_desired[0] + sw.q_bypass)).abs() < tol,
+                    (lpm(h.q_pump) - lpm(s.q_desired[0] - sw.q_makeup + sw.q_bypass)).abs() < tol,
                     "{} t={}: swing {} vs {} + {}",
                     r.demo,
                     s.t,
                     lpm(h.q_pump),
-                    lpm(s.q_desired[0]),
+                    lpm(s.q_desired[0] - sw.q_makeup),
                     lpm(sw.q_bypass)
                 );
                 assert!(
-                    (lpm(sw.q_bypass) - lpm(s.q_desired[2] + st.q_bypass)).abs() < tol,
+                    (lpm(sw.q_bypass) - lpm(s.q_desired[2] - st.q_makeup + st.q_bypass)).abs() < tol,
                     "{} t={}: stick",
                     r.demo,
                     s.t

@@ -15,7 +15,7 @@ use crate::route::Route;
 /// `clearance_m` and the grapple's Cartesian velocity J(θ) θ̇ of Fig. 4.40, `x_vel_m_s`,
 /// `y_vel_m_s`, `z_vel_m_s`, then the valves' open-loop input voltages of the first-order model
 /// closing Sec. 3.2.1, [`Plan::valve_voltages`]); new columns go after the last.
-pub const CSV_COLUMNS: [&str; 36] = [
+pub const CSV_COLUMNS: [&str; 40] = [
     "t_s",
     "swing_deg",
     "boom_deg",
@@ -52,13 +52,17 @@ pub const CSV_COLUMNS: [&str; 36] = [
     "swing_voltage_v",
     "boom_voltage_v",
     "stick_voltage_v",
+    "swing_out_mpa",
+    "boom_out_mpa",
+    "stick_out_mpa",
+    "makeup_lpm",
 ];
 
 const LPM: f64 = 60_000.0;
 
 /// The values of one sample in `CSV_COLUMNS` order (degrees, L/min, MPa as the names say), with
 /// its valve input voltages `volts` (swing, boom, stick; V).
-pub fn row(s: &Sample, volts: &[f64; 3]) -> [f64; 36] {
+pub fn row(s: &Sample, volts: &[f64; 3]) -> [f64; 40] {
     let d = |v: f64| v.to_degrees();
     let h = &s.hydraulics;
     [
@@ -98,6 +102,10 @@ pub fn row(s: &Sample, volts: &[f64; 3]) -> [f64; 36] {
         volts[0],
         volts[1],
         volts[2],
+        h.valves[0].p_out / 1e6,
+        h.valves[1].p_out / 1e6,
+        h.valves[2].p_out / 1e6,
+        h.valves.iter().map(|v| v.q_makeup).sum::<f64>() * LPM,
     ]
 }
 
@@ -143,6 +151,7 @@ pub fn to_json(plan: &Plan) -> Value {
             "converged": r.converged,
         })).collect::<Vec<_>>(),
         "lambda_method": plan.lambda_method.name(),
+        "braking": plan.options.braking.name(),
         "timing": plan.timing.name(),
         "search": plan.search.name(),
         "constant_scaling_time_s": plan.constant_scaling_time_s,
@@ -228,9 +237,22 @@ mod tests {
             [0.5, -1.5, 2.5]
         );
         assert_eq!(
-            CSV_COLUMNS[33..],
+            CSV_COLUMNS[33..36],
             ["swing_voltage_v", "boom_voltage_v", "stick_voltage_v"]
         );
-        assert_eq!(row(&Sample::default(), &[1.0, -2.0, 3.0])[33..], [1.0, -2.0, 3.0]);
+        assert_eq!(row(&Sample::default(), &[1.0, -2.0, 3.0])[33..36], [1.0, -2.0, 3.0]);
+        // Each actuator's outlet pressure and the make-up flow, after the voltages.
+        assert_eq!(
+            CSV_COLUMNS[36..],
+            ["swing_out_mpa", "boom_out_mpa", "stick_out_mpa", "makeup_lpm"]
+        );
+        let mut braking = Sample::default();
+        braking.hydraulics.valves[0].p_out = 12.5e6;
+        braking.hydraulics.valves[2].p_out = 3e6;
+        braking.hydraulics.valves[0].q_makeup = 1e-3;
+        braking.hydraulics.valves[2].q_makeup = 0.5e-3;
+        for (got, want) in row(&braking, &[0.0; 3])[36..].iter().zip([12.5, 0.0, 3.0, 90.0]) {
+            assert!((got - want).abs() <= 1e-9 * want.max(1.0), "{got} vs {want}");
+        }
     }
 }

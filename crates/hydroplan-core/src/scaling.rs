@@ -647,9 +647,16 @@ mod tests {
                     .iter()
                     .map(|s| hyd.solve_margin(&s.demand(hyd, u), None).value)
                     .collect();
+                // u = 1 / λ is the root's speed to an ulp, and a margin that is a pressure ratio
+                // less 1 is exact to a few ulps of 1: feasible to that rounding.
                 assert!(
-                    margins.iter().all(|m| *m <= 0.0),
-                    "payload {payload}, step {step}: infeasible at the carried λ"
+                    margins.iter().all(|m| *m <= 4.0 * f64::EPSILON),
+                    "payload {payload}, step {step}: infeasible at the carried λ: {:?}",
+                    margins
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, m)| **m > 0.0)
+                        .collect::<Vec<_>>()
                 );
                 let b = hints.binding.expect("a limit binds somewhere");
                 assert!(

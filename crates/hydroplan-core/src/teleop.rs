@@ -172,11 +172,12 @@ impl TeleopStep {
 }
 
 /// The torque range each actuator can apply at θ (N m), from its relief pressure: swing
-/// ±(P_relief,swing − P_tank) D_m n (eqs. 2.19–2.20), cylinders F·J with F from the main relief
+/// ±η (P_relief,swing − P_tank) D_m n (eqs. 2.19–2.20 with the drive's mechanical efficiency η:
+/// the torque it delivers), cylinders F·J with F from the main relief
 /// on the cap side (extending) or the rod side (retracting), eqs. (2.3) and (2.8).
 pub fn torque_range(hyd: &Hydraulics, q: &Joints) -> [(f64, f64); 3] {
     let sw = &hyd.swing;
-    let t_sw = (sw.relief - hyd.p_tank) * sw.displacement * sw.gear_ratio;
+    let t_sw = sw.mechanical_efficiency * (sw.relief - hyd.p_tank) * sw.displacement * sw.gear_ratio;
     let cyl = |c: &crate::actuator::Cylinder, theta: f64| {
         let j = c.jacobian(theta);
         let extend = (hyd.main_relief * c.area_cap - hyd.p_tank * c.area_rod) * j;

@@ -15,13 +15,17 @@
 //! writes it; k1, k2, k then at that q. Relief is checked at the need, as the feasibility test
 //! does ([`OperatingPoint::within_relief`]).
 
-use super::{CircuitDemand, CrossoverState, Hydraulics, ValveState, scaling_factors_crossover};
+use super::{Braking, CircuitDemand, CrossoverState, Hydraulics, ValveState, scaling_factors_crossover};
 use crate::actuator::Demand;
 use crate::numeric::{brent_from, largest_within};
 
 /// Tolerance on the pumps' own flow at [`Hydraulics::received_flow`]'s fixed point (m³/s; a
 /// pump flow is of order 1e-3, so 1e-12 of it).
 const RECEIVED_FLOW_TOL: f64 = 1e-15;
+
+/// Tolerance on the pump-fed inflow of a braking swing in [`Hydraulics::line2`]'s coupled
+/// solve (m³/s; 1e-12 of a pump flow).
+const SPLIT_TOL: f64 = 1e-15;
 
 /// The feasibility margin of one instant and the spools its solve found
 /// ([`Hydraulics::solve_margin`]).
@@ -184,16 +188,39 @@ impl Hydraulics {
     /// Pump 1 line at pump flow q: boom valve discharging to tank (Fig. 3.4); its spool's solve
     /// started at `guess` ([`Valve::solve_near`](super::Valve::solve_near); NaN for none).
     fn line1(&self, d: &CircuitDemand, q: f64, guess: f64) -> ValveState {
-        self.valves[1].solve_near(&d[1], q, self.p_tank, self.k, self.p_tank, guess)
+        self.valve_solve(1, &d[1], q, self.p_tank, guess)
     }
 
     /// Pump 2 line at pump flow q: swing valve first, its centre feeding the stick valve (Fig. 3.12);
     /// the spools' solves started at `guess` (swing, stick).
+    ///
+    /// A braking swing (its inlet partly fed by the make-up, [`super::braking`]) takes only
+    /// q_p ≤ Q_sw from the pump, so its centre passes q − q_p to the stick valve, whose supply
+    /// pressure is the swing valve's downstream pressure: q_p is then the root of
+    /// q_p = pump-fed inflow of the swing at the stick valve's supply for q − q_p, which falls
+    /// as q_p rises (less flow to the stick, a lower downstream pressure, a lower P2).
     fn line2(&self, d: &CircuitDemand, q: f64, guess: [f64; 2]) -> (ValveState, ValveState) {
-        let q_stick_valve = (q - if d[0].moving { d[0].q_in } else { 0.0 }).max(0.0);
-        let stick = self.valves[2].solve_near(&d[2], q_stick_valve, self.p_tank, self.k, self.p_tank, guess[1]);
-        let swing = self.valves[0].solve_near(&d[0], q, stick.p_supply, self.k, self.p_tank, guess[0]);
-        (swing, stick)
+        let swing_in = if d[0].moving { d[0].q_in } else { 0.0 };
+        let q_stick_valve = (q - swing_in).max(0.0);
+        let stick = self.valve_solve(2, &d[2], q_stick_valve, self.p_tank, guess[1]);
+        let swing = self.valve_solve(0, &d[0], q, stick.p_supply, guess[0]);
+        if swing.q_makeup <= 0.0 {
+            return (swing, stick);
+        }
+        let at = |q_p: f64| {
+            let stick = self.valve_solve(2, &d[2], (q - q_p).max(0.0), self.p_tank, stick.spool);
+            (self.valve_solve(0, &d[0], q, stick.p_supply, swing.spool), stick)
+        };
+        let pumped = |s: &ValveState| swing_in - s.q_makeup;
+        let f = |q_p: f64| pumped(&at(q_p).0) - q_p;
+        // f(Q_sw) is the first solve's, < 0 (the swing brakes there); f(0) ≥ 0.
+        let hi = swing_in.min(q);
+        let f0 = f(0.0);
+        if !(f0 > 0.0) {
+            return at(0.0);
+        }
+        let q_p = brent_from(0.0, f0, hi, pumped(&swing) - hi, f, SPLIT_TOL, 0.0).unwrap_or(hi);
+        at(q_p)
     }
 
     /// Flow each pump must deliver for the desired motion without cross-overs, the thesis's
@@ -214,21 +241,23 @@ impl Hydraulics {
 
     /// Largest pressure-to-relief ratio over the pump, line and motor pressures of the valve
     /// states `v` (swing, boom, stick; ≤ 1 is allowed).
+    ///
+    /// With [`Braking::Ports`] the cylinder lines are held to their port reliefs and a braking
+    /// inlet to the make-up's reach ([`super::MakeUp::ratio`]): the braking bound. With
+    /// [`Braking::Free`], the thesis's reading, every line to the main relief.
     pub fn relief_ratio(&self, v: &[ValveState; 3]) -> f64 {
-        let main = [
-            v[1].p_supply,
-            v[0].p_supply,
-            v[2].p_supply,
-            v[1].p_in,
-            v[1].p_out,
-            v[2].p_in,
-            v[2].p_out,
-        ]
-        .into_iter()
-        .fold(0.0f64, f64::max)
-            / self.main_relief;
-        let swing = v[0].p_in.max(v[0].p_out) / self.swing.relief;
-        main.max(swing)
+        let pumps = v[1].p_supply.max(v[0].p_supply).max(v[2].p_supply) / self.main_relief;
+        let [swing_relief, boom_relief, stick_relief] = self.reliefs();
+        let lines = (v[1].p_in.max(v[1].p_out) / boom_relief)
+            .max(v[2].p_in.max(v[2].p_out) / stick_relief)
+            .max(v[0].p_in.max(v[0].p_out) / swing_relief);
+        let ratio = pumps.max(lines);
+        match self.braking {
+            Braking::Free => ratio,
+            Braking::Ports => v
+                .iter()
+                .fold(ratio, |r, s| r.max(self.makeup.ratio(s, self.k, self.p_tank))),
+        }
     }
 
     /// Feasibility margin of one instant, solved: ≤ 0 when the pumps can deliver the desired
@@ -278,6 +307,11 @@ impl Hydraulics {
             return f64::INFINITY;
         }
         let (k, pt) = (self.k, self.p_tank);
+        // A valve that may brake an overrunning load is solved on another branch than the
+        // bound's argument covers: no bound there.
+        if self.braking == Braking::Ports && (0..3).any(|i| self.valves[i].braking_spool(&d[i], pt, k, pt).is_some()) {
+            return f64::INFINITY;
+        }
         let q = Self::flow_needed_thesis(d);
         let bound = || -> Option<f64> {
             let boom = self.valves[1].solve_bound(&d[1], q, pt, k, pt, spools[1])?;
@@ -305,9 +339,16 @@ impl Hydraulics {
         }
         let pt = self.p_tank;
         let moving = |x: &Demand| x.moving && x.q_in > 0.0;
+        // A braking inlet sits below tank pressure, at most down to the vapour pressure, and its
+        // valve's supply may too (Braking::Ports).
+        let lowest = match self.braking {
+            Braking::Ports => self.makeup.p_vapour.min(pt),
+            Braking::Free => pt,
+        };
         let line = |x: &Demand| {
             if moving(x) {
-                (x.p_load + x.area_ratio * pt).max(pt)
+                let p = x.p_load + x.area_ratio * pt;
+                if p >= pt { p } else { lowest }
             } else {
                 x.p_hold
             }
@@ -315,8 +356,11 @@ impl Hydraulics {
         let supply = |x: &Demand, down: f64| if moving(x) { line(x) } else { down };
         let stick = supply(&d[2], pt);
         let (p1, p2) = (supply(&d[1], pt), supply(&d[0], stick));
-        let relief = (line(&d[1]).max(line(&d[2])).max(p1).max(p2).max(stick) / self.main_relief)
-            .max(line(&d[0]) / self.swing.relief)
+        let [swing_relief, boom_relief, stick_relief] = self.reliefs();
+        let relief = (p1.max(p2).max(stick) / self.main_relief)
+            .max(line(&d[1]) / boom_relief)
+            .max(line(&d[2]) / stick_relief)
+            .max(line(&d[0]) / swing_relief)
             - 1.0;
         let flow = Self::flow_needed_thesis(d) / self.pump.flow(p1 + p2) - 1.0;
         let floor = flow.max(relief);
@@ -701,7 +745,9 @@ mod tests {
                 bound2 >= exact2 - 1e-12 * (1.0 + exact2.abs()),
                 "bound {bound2} below margin {exact2}"
             );
-            if exact2 < -0.05 {
+            // A demand with a valve that may brake has no bound (Braking::Ports); the rest must be proved.
+            let brakes = (0..3).any(|i| h.valves[i].braking_spool(&d2[i], h.p_tank, h.k, h.p_tank).is_some());
+            if exact2 < -0.05 && !brakes {
                 feasible += 1;
                 proved += usize::from(bound2 < 0.0);
             }
@@ -843,8 +889,10 @@ mod tests {
             let asked = |i: usize| if d[i].moving { d[i].q_in } else { 0.0 };
             let [sw, bo, st] = op.valves;
             let balance = |v: &ValveState, i: usize, supply: f64| {
-                let received = asked(i).min(supply);
-                if received < asked(i) {
+                // A braking actuator's make-up feeds what the supply does not (never saturated).
+                let fed = asked(i) - v.q_makeup;
+                let received = fed.min(supply);
+                if received < fed && v.q_makeup == 0.0 {
                     assert!(v.spool == 1.0 && v.q_bypass == 0.0, "{i}: saturated {v:?}");
                 }
                 assert_relative_eq!(received + v.q_bypass, supply, max_relative = 1e-9, epsilon = 1e-15);

@@ -90,21 +90,21 @@ impl Hydraulics {
         let (boom, stick, xb, xs);
         if to_boom > 0.0 {
             // The boom valve takes its whole supply Q + (Q_bo − Q): fully open, P1 set by the boom.
-            boom = self.valves[1].solve(&d[1], q + to_boom, pt, k, pt);
+            boom = self.valve_solve(1, &d[1], q + to_boom, pt, f64::NAN);
             xb = xo.valves[0].solve(&crossover_demand(to_boom, boom.p_supply), left_2, pt, k, pt);
-            stick = self.valves[2].solve(&d[2], (q - q_sw).max(0.0), xb.p_supply, k, pt);
+            stick = self.valve_solve(2, &d[2], (q - q_sw).max(0.0), xb.p_supply, f64::NAN);
             xs = neutral(&xo.valves[1], left_1);
         } else {
             xb = neutral(&xo.valves[0], left_2);
-            stick = self.valves[2].solve(&d[2], (q - q_sw).max(0.0) + to_stick, xb.p_supply, k, pt);
+            stick = self.valve_solve(2, &d[2], (q - q_sw).max(0.0) + to_stick, xb.p_supply, f64::NAN);
             xs = if to_stick > 0.0 {
                 xo.valves[1].solve(&crossover_demand(to_stick, stick.p_supply), left_1, pt, k, pt)
             } else {
                 neutral(&xo.valves[1], left_1)
             };
-            boom = self.valves[1].solve(&d[1], q, xs.p_supply, k, pt);
+            boom = self.valve_solve(1, &d[1], q, xs.p_supply, f64::NAN);
         }
-        let swing = self.valves[0].solve(&d[0], q, stick.p_supply, k, pt);
+        let swing = self.valve_solve(0, &d[0], q, stick.p_supply, f64::NAN);
         Lines {
             valves: [swing, boom, stick],
             crossover: CrossoverState {

@@ -90,6 +90,7 @@ impl Hydraulics {
                 },
                 p_out: if q_in[i] > 0.0 { p_out } else { pt },
                 q_bypass: k * self.valves[i].bypass.eval(x[i]) * (supply[i] - down[i]).max(0.0).sqrt(),
+                q_makeup: q_in[i] - self.valves[i].fed(&unit[i], x[i], supply[i], k, pt, self.ports()),
             }
         })
     }
@@ -119,11 +120,11 @@ impl Hydraulics {
         let relief = self.main_relief;
         // Line 1 at pump flow q: P1 from q = q_in + q_e (monotone in P1).
         let line1 = |q: f64| -> f64 {
-            let total = |p: f64| self.valves[1].uptake(&unit[1], x[1], p, pt, k, pt) - q;
+            let total = |p: f64| self.valves[1].uptake(&unit[1], x[1], p, pt, k, pt, self.ports()) - q;
             or_end(brent(pt, 4.0 * relief, total, 1e-3, 0.0), 4.0 * relief, "P1")
         };
         // Stick valve consumption at its supply pressure P.
-        let stick_take = |p: f64| self.valves[2].uptake(&unit[2], x[2], p, pt, k, pt);
+        let stick_take = |p: f64| self.valves[2].uptake(&unit[2], x[2], p, pt, k, pt, self.ports());
         // P between the valves for swing supply P2: centre flow of the swing valve = stick uptake.
         let p_between = |p2: f64| -> f64 {
             let a_e = self.valves[0].bypass.eval(x[0]);
@@ -143,7 +144,7 @@ impl Hydraulics {
         let line2 = |q: f64| -> (f64, f64) {
             let total = |p2: f64| {
                 let p = p_between(p2);
-                self.valves[0].inflow(&unit[0], x[0], p2, k, pt) + stick_take(p) - q
+                self.valves[0].fed(&unit[0], x[0], p2, k, pt, self.ports()) + stick_take(p) - q
             };
             let p2 = or_end(brent(pt, 4.0 * relief, total, 1e-3, 0.0), 4.0 * relief, "P2");
             (p2, p_between(p2))
@@ -164,12 +165,8 @@ impl Hydraulics {
             "pump flow",
         );
         let (p1, (p2, p)) = (line1(q), line2(q));
-        let q_in = [
-            self.valves[0].inflow(&unit[0], x[0], p2, k, pt),
-            self.valves[1].inflow(&unit[1], x[1], p1, k, pt),
-            self.valves[2].inflow(&unit[2], x[2], p, k, pt),
-        ];
         let supply = [p2, p1, p];
+        let q_in = std::array::from_fn(|i| self.valves[i].inflow(&unit[i], x[i], supply[i], k, pt, self.ports()));
         let down = [p, pt, pt];
         let valves = self.valve_states(unit, x, q_in, supply, down);
         ForwardState {
@@ -209,7 +206,7 @@ impl Hydraulics {
         ];
         let (xb_in, xb_c) = (xo.valves[0].inlet.eval(y[0]), xo.valves[0].bypass.eval(y[0]));
         let (xs_in, xs_c) = (xo.valves[1].inlet.eval(y[1]), xo.valves[1].bypass.eval(y[1]));
-        let inflow = |i: usize, p: f64| self.valves[i].inflow(&unit[i], x[i], p, k, pt);
+        let inflow = |i: usize, p: f64| self.valves[i].fed(&unit[i], x[i], p, k, pt, self.ports());
         // Node pressures [P1, past the boom valve, P2, stick supply, past the stick valve] at pump flow q.
         // Flow balance of node i at pressure v, the others at p: inflows − outflows, falling in v.
         let balance = |q: f64, i: usize, v: f64, p: &[f64; 5]| match i {
@@ -344,8 +341,8 @@ impl Hydraulics {
             "pump flow with cross-overs",
         );
         let p = nodes(q);
-        let q_in = [inflow(0, p[2]), inflow(1, p[0]), inflow(2, p[3])];
         let supply = [p[2], p[0], p[3]];
+        let q_in = std::array::from_fn(|i| self.valves[i].inflow(&unit[i], x[i], supply[i], k, pt, self.ports()));
         let down = [p[3], p[1], p[4]];
         let valves = self.valve_states(unit, x, q_in, supply, down);
         let to = [orifice(xb_in, p[4], p[0]), orifice(xs_in, p[1], p[3])];
@@ -355,6 +352,7 @@ impl Hydraulics {
             p_in: into,
             p_out: pt,
             q_bypass: orifice(centre, supply, pt),
+            q_makeup: 0.0,
         };
         let crossover = CrossoverState {
             q: to,
@@ -432,15 +430,28 @@ mod tests {
         let m = crate::machine::Machine::bundled().unwrap();
         let h = &m.hydraulics;
         let q = [0.0, 0.2, -1.3];
-        let torque = [0.0, 1.2e5, -2e4];
-        let stick_speed = |swing: f64| {
+        // The stick driven against its load (positive torque along its motion).
+        let torque = [0.0, 1.2e5, 2e4];
+        let stick_speed = |swing: f64, torque: &[f64; 3]| {
             let s = [swing, 0.0, 1.0];
-            h.forward(s, &h.unit_demands(s, &q, &torque)).joint_velocity[2]
+            h.forward(s, &h.unit_demands(s, &q, torque)).joint_velocity[2]
         };
         // Full stick alone moves fastest; adding swing demand slows it (Fig. 3.17); full swing stops it.
-        let (alone, half, full) = (stick_speed(0.0), stick_speed(0.5), stick_speed(1.0));
+        let (alone, half, full) = (
+            stick_speed(0.0, &torque),
+            stick_speed(0.5, &torque),
+            stick_speed(1.0, &torque),
+        );
         assert!(alone > half && half > full, "{alone} {half} {full}");
         assert!(full.abs() < 1e-9);
+        // An overrunning stick (its load pulling it along) runs on the make-up valves with the
+        // pump's flow all taken by the swing: its outlet alone holds it back (Braking::Ports);
+        // with the thesis's clamp it would stop.
+        let overrun = [0.0, 1.2e5, -2e4];
+        assert!(stick_speed(1.0, &overrun) > 0.0);
+        let free = h.with_braking(crate::hydraulics::Braking::Free);
+        let s = [1.0, 0.0, 1.0];
+        assert!(free.forward(s, &free.unit_demands(s, &q, &overrun)).joint_velocity[2].abs() < 1e-9);
         // A heavier load (larger boom torque) lowers the boom's speed at the same spool.
         let boom = |t: f64| {
             let s = [0.0, 0.8, 0.0];

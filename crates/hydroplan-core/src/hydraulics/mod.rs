@@ -6,9 +6,10 @@
 //! its solve), [`circuit`] (the two lines at the planner's demand: operating point, margins,
 //! k factors), [`crossover`] (the cross-over valves of Sec. 2.1, ours when
 //! [`Crossover::enabled`], in that solve), [`forward`] (the flows given spool displacements,
-//! for teleoperation) and [`dynamic`] (the file's `[dynamics]` and `[feedback]`, which only the
+//! for teleoperation), [`braking`] (an overrunning load held by the outlet, ours) and [`dynamic`] (the file's `[dynamics]` and `[feedback]`, which only the
 //! dynamic twin reads).
 
+pub mod braking;
 pub mod circuit;
 pub mod crossover;
 pub mod dynamic;
@@ -16,6 +17,7 @@ pub mod forward;
 pub mod tables;
 pub mod valve;
 
+pub use braking::{Braking, MakeUp};
 pub use circuit::{Margin, OperatingPoint, scaling_factors};
 pub use crossover::{Crossover, CrossoverState, scaling_factors_crossover};
 pub use dynamic::{DynamicParams, FeedbackGains};
@@ -53,6 +55,10 @@ pub struct Hydraulics {
     pub dynamics: DynamicParams,
     /// The twin's PI gains on the joint angles (`[feedback]`).
     pub feedback: FeedbackGains,
+    /// How an overrunning load is braked ([`Braking::Ports`] unless overridden at run time).
+    pub braking: Braking,
+    /// The make-up check valves that feed a braking actuator's inlet.
+    pub makeup: MakeUp,
 }
 
 /// What the three actuators ask at one instant (index 0 swing, 1 boom, 2 stick).
@@ -72,6 +78,38 @@ impl Hydraulics {
             c.enabled = on;
         }
         h
+    }
+
+    /// The same circuit with overrunning loads braked as `braking` says (a runtime choice, not
+    /// the file's).
+    pub fn with_braking(&self, braking: Braking) -> Self {
+        Self {
+            braking,
+            ..self.clone()
+        }
+    }
+
+    /// The make-up valves where overrunning loads are braked ([`Braking::Ports`]), else `None`.
+    #[inline]
+    pub fn ports(&self) -> Option<&MakeUp> {
+        (self.braking == Braking::Ports).then_some(&self.makeup)
+    }
+
+    /// Valve `i` (0 swing, 1 boom, 2 stick) solved for demand `d` at supply `q_supply`
+    /// discharging to `p_down`, braking as [`Hydraulics::braking`] says
+    /// ([`Valve::solve_with`]); Newton started at `guess`.
+    #[inline]
+    pub fn valve_solve(&self, i: usize, d: &Demand, q_supply: f64, p_down: f64, guess: f64) -> ValveState {
+        self.valves[i].solve_with(
+            d,
+            q_supply,
+            p_down,
+            self.k,
+            self.p_tank,
+            guess,
+            self.braking,
+            &self.makeup,
+        )
     }
 
     /// What the three actuators ask of the circuit at joint angles θ, velocities θ̇ and torques
@@ -94,10 +132,14 @@ impl Hydraulics {
         ]
     }
 
-    /// Relief settings of the swing, boom and stick lines (Pa): the swing circuit's, then the
-    /// main relief.
+    /// Relief settings of the swing, boom and stick actuator lines (Pa): the swing circuit's,
+    /// then the cylinders' port reliefs; with [`Braking::Free`] the thesis's main relief on
+    /// the cylinder lines.
     pub fn reliefs(&self) -> [f64; 3] {
-        [self.swing.relief, self.main_relief, self.main_relief]
+        match self.braking {
+            Braking::Ports => [self.swing.relief, self.boom.port_relief, self.stick.port_relief],
+            Braking::Free => [self.swing.relief, self.main_relief, self.main_relief],
+        }
     }
 
     /// Whether the load can be held still: the first actuator (0 swing, 1 boom, 2 stick) whose

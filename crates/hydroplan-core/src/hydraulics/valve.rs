@@ -6,7 +6,7 @@
 //! Ours, not the thesis's: the spool is found by a root finder on the displacement (not fixed
 //! spool increments).
 
-use super::Table;
+use super::{MakeUp, Table};
 use crate::actuator::Demand;
 
 /// Most safeguarded Newton steps of [`Valve::solve`] on the piece holding the root.
@@ -54,6 +54,9 @@ pub struct ValveState {
     pub p_out: f64,
     /// Flow through the open centre to the next valve or tank, Q_e (m³/s).
     pub q_bypass: f64,
+    /// Inflow the make-up check feeds from tank where the valve brakes an overrunning load
+    /// (m³/s; [`super::braking`]); the rest of the actuator's inflow comes from the supply.
+    pub q_makeup: f64,
 }
 
 /// The valve's first-order input stage, the remark closing Sec. 3.2.1: the thesis's
@@ -167,6 +170,7 @@ impl Valve {
                 p_in,
                 p_out,
                 q_bypass: 0.0,
+                q_makeup: 0.0,
             });
         }
         if !self.monotone || !x.is_finite() {
@@ -192,6 +196,7 @@ impl Valve {
                 p_in,
                 p_out,
                 q_bypass: 0.0,
+                q_makeup: 0.0,
             }
         } else {
             let p_in = (b - drop_in).max(p_tank);
@@ -201,6 +206,7 @@ impl Valve {
                 p_in,
                 p_out: ((p_in - d.p_load) * ir).max(p_tank),
                 q_bypass: 0.0,
+                q_makeup: 0.0,
             }
         };
         (state.p_supply.is_finite() && state.p_in.is_finite() && state.p_out.is_finite()).then_some(state)
@@ -230,6 +236,7 @@ impl Valve {
             p_in,
             p_out,
             q_bypass: q_e,
+            q_makeup: 0.0,
         }
     }
 
@@ -247,6 +254,7 @@ impl Valve {
                 p_in: d.p_hold,
                 p_out: p_tank,
                 q_bypass: q_supply,
+                q_makeup: 0.0,
             });
         }
         (q_supply <= d.q_in * (1.0 + 1e-12))
@@ -455,28 +463,83 @@ impl Valve {
 
     /// Actuator inflow through this valve at spool x when the supply pressure is `p_s`: the
     /// inverse of the supply-pressure law of [`Valve::solve`] (eqs. 3.20–3.22), in closed form.
-    /// `unit` is the actuator's demand at unit speed in the commanded direction.
-    pub(super) fn inflow(&self, unit: &Demand, x: f64, p_s: f64, k: f64, p_tank: f64) -> f64 {
+    /// `unit` is the actuator's demand at unit speed in the commanded direction. Returns the
+    /// actuator's inflow and the part of it the supply feeds.
+    ///
+    /// Where the inlet would fall below tank pressure (an overrunning load): without `makeup`
+    /// ([`Braking::Free`](super::Braking::Free)) the inlet is clamped at tank pressure and passes
+    /// k a_i √(P_s − P_tank), the thesis's reading; with it ([`Braking::Ports`](super::Braking::Ports))
+    /// the outlet holds the load ([`super::braking`]): the velocity is the outlet's with the
+    /// inlet at P_in, q_in = k a_o √((P_in − P_load) / (A_o/A_i) − P_tank) / (Q_o/Q_i), the supply
+    /// feeds k a_i √(P_s − P_in) of it and the make-up the rest, P_in solved so that the
+    /// make-up's own drop is P_tank − P_in.
+    pub(super) fn inflow_split(
+        &self,
+        unit: &Demand,
+        x: f64,
+        p_s: f64,
+        k: f64,
+        p_tank: f64,
+        makeup: Option<&MakeUp>,
+    ) -> (f64, f64) {
         let (ai, ao) = (self.inlet.eval(x), self.outlet.eval(x));
-        if ai <= 0.0 || ao <= 0.0 || unit.q_in <= 0.0 {
-            return 0.0;
+        if unit.q_in <= 0.0 || ao <= 0.0 || (ai <= 0.0 && makeup.is_none()) {
+            return (0.0, 0.0);
         }
         let r = unit.q_out / unit.q_in; // outflow per inflow
         let p0 = unit.p_load + unit.area_ratio * p_tank;
         // Branch without cavitation: P_s = p0 + ratio (r q / k a_o)² + (q / k a_i)².
-        let c = 1.0 / (k * ai).powi(2) + unit.area_ratio * (r / (k * ao)).powi(2);
-        let q = ((p_s - p0).max(0.0) / c).sqrt();
-        if p0 + unit.area_ratio * (r * q / (k * ao)).powi(2) >= p_tank {
-            q
-        } else {
-            // Inlet clamped at tank pressure: P_s = P_tank + (q / k a_i)².
-            k * ai * (p_s - p_tank).max(0.0).sqrt()
+        if ai > 0.0 {
+            let c = 1.0 / (k * ai).powi(2) + unit.area_ratio * (r / (k * ao)).powi(2);
+            let q = ((p_s - p0).max(0.0) / c).sqrt();
+            if p0 + unit.area_ratio * (r * q / (k * ao)).powi(2) >= p_tank {
+                return (q, q);
+            }
         }
+        let Some(makeup) = makeup else {
+            // Inlet clamped at tank pressure: P_s = P_tank + (q / k a_i)².
+            let fed = k * ai * (p_s - p_tank).max(0.0).sqrt();
+            return (fed, fed);
+        };
+        let at = |p_in: f64| {
+            let q_in = k * ao * ((p_in - unit.p_load) / unit.area_ratio - p_tank).max(0.0).sqrt() / r;
+            (q_in, (k * ai * (p_s - p_in).max(0.0).sqrt()).min(q_in))
+        };
+        let g = |p_in: f64| {
+            let (q_in, fed) = at(p_in);
+            p_in - makeup.inlet_pressure(q_in - fed, k, p_tank)
+        };
+        // g rises with P_in (the outlet passes more, the make-up must feed more): ≥ 0 at tank.
+        let floor = makeup.p_vapour.max(unit.p_load + unit.area_ratio * p_tank);
+        let p_in =
+            crate::numeric::brent(floor, p_tank, g, 1e-6, 0.0).unwrap_or(if g(floor) > 0.0 { floor } else { p_tank });
+        at(p_in)
     }
 
-    /// Flow the valve takes at supply pressure `p_s`: actuator inflow plus open-centre flow to `p_down`.
-    pub(super) fn uptake(&self, unit: &Demand, x: f64, p_s: f64, p_down: f64, k: f64, p_tank: f64) -> f64 {
-        self.inflow(unit, x, p_s, k, p_tank) + k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt()
+    /// [`Valve::inflow_split`]'s actuator inflow.
+    pub(super) fn inflow(&self, unit: &Demand, x: f64, p_s: f64, k: f64, p_tank: f64, makeup: Option<&MakeUp>) -> f64 {
+        self.inflow_split(unit, x, p_s, k, p_tank, makeup).0
+    }
+
+    /// [`Valve::inflow_split`]'s supply-fed inflow: what the valve takes from its supply for the actuator.
+    pub(super) fn fed(&self, unit: &Demand, x: f64, p_s: f64, k: f64, p_tank: f64, makeup: Option<&MakeUp>) -> f64 {
+        self.inflow_split(unit, x, p_s, k, p_tank, makeup).1
+    }
+
+    /// Flow the valve takes at supply pressure `p_s`: the actuator's supply-fed inflow plus the
+    /// open-centre flow to `p_down`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn uptake(
+        &self,
+        unit: &Demand,
+        x: f64,
+        p_s: f64,
+        p_down: f64,
+        k: f64,
+        p_tank: f64,
+        makeup: Option<&MakeUp>,
+    ) -> f64 {
+        self.fed(unit, x, p_s, k, p_tank, makeup) + k * self.bypass.eval(x) * (p_s - p_down).max(0.0).sqrt()
     }
 }
 

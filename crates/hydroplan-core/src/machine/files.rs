@@ -84,6 +84,7 @@ pub(super) struct EnvironmentFile {
 struct FluidFile {
     orifice_coefficient: f64,
     tank_pressure_mpa: f64,
+    vapour_pressure_mpa: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -107,6 +108,7 @@ struct SwingFile {
     motor_displacement_cm3_rev: f64,
     gear_ratio: f64,
     relief_mpa: f64,
+    mechanical_efficiency: f64,
     valve: String,
 }
 
@@ -122,6 +124,7 @@ struct CylinderFile {
     delta2_deg: f64,
     retracted_length_m: f64,
     stroke_m: f64,
+    port_relief_mpa: f64,
     valve: String,
 }
 
@@ -357,6 +360,7 @@ pub(super) fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, Str
             delta2: angle("delta2_deg", c.delta2_deg)?,
             retracted_length: positive(&format!("{name}.retracted_length_m"), c.retracted_length_m)?,
             stroke: positive(&format!("{name}.stroke_m"), c.stroke_m)?,
+            port_relief: mpa(positive(&format!("{name}.port_relief_mpa"), c.port_relief_mpa)?),
         })
     };
     let main_relief = positive("pump.main_relief_mpa", f.pump.main_relief_mpa)?;
@@ -377,6 +381,13 @@ pub(super) fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, Str
                 / TAU,
             gear_ratio: positive("swing.gear_ratio", f.swing.gear_ratio)?,
             relief: mpa(swing_relief),
+            mechanical_efficiency: {
+                let eta = f.swing.mechanical_efficiency;
+                if !(eta > 0.0 && eta <= 1.0) {
+                    return Err(format!("swing.mechanical_efficiency must be in (0, 1], got {eta}"));
+                }
+                eta
+            },
         },
         boom: cylinder("boom", &f.boom)?,
         stick: cylinder("stick", &f.stick)?,
@@ -388,6 +399,19 @@ pub(super) fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, Str
         },
         dynamics: dynamics_from_file(&f.dynamics)?,
         feedback: feedback_from_file(&f.feedback)?,
+        braking: crate::hydraulics::Braking::Ports,
+        makeup: crate::hydraulics::MakeUp {
+            area: positive("dynamics.makeup_area_mm2", f.dynamics.makeup_area_mm2)? * 1e-6,
+            p_vapour: {
+                let v = f.fluid.vapour_pressure_mpa;
+                if !(v.is_finite() && v > -0.101325 && v < tank) {
+                    return Err(format!(
+                        "fluid.vapour_pressure_mpa must lie above -0.101325 (vacuum, gauge) and below the tank pressure, got {v}"
+                    ));
+                }
+                mpa(v)
+            },
+        },
     })
 }
 

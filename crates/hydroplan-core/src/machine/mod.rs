@@ -301,6 +301,18 @@ impl Machine {
         }
     }
 
+    /// This machine as a plan's options ask: [`Machine::for_crossover`], then overrunning loads
+    /// braked as `options.braking` says ([`crate::hydraulics::Braking`]).
+    pub fn for_options(&self, options: &crate::planner::PlanOptions) -> std::borrow::Cow<'_, Machine> {
+        let m = self.for_crossover(options.crossover);
+        if m.hydraulics.braking == options.braking {
+            return m;
+        }
+        let mut owned = m.into_owned();
+        owned.hydraulics.braking = options.braking;
+        std::borrow::Cow::Owned(owned)
+    }
+
     /// The chain carrying `payload_kg` at the end-effector.
     pub fn chain_with_payload(&self, payload_kg: f64) -> Chain {
         self.chain

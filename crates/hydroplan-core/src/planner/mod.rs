@@ -113,7 +113,7 @@ fn start_of(req: &PlanRequest) -> Start<'_> {
 /// time the best spline, check the whole motion against the cell.
 fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Progress) -> Result<Plan> {
     let started = Instant::now();
-    let machine = &*machine.for_crossover(req.options.crossover);
+    let machine = &*machine.for_options(&req.options);
     let input = validate_input(machine, req, start.given())?;
     let found = find_intervals(&input, start, progress)?;
     let mut timed = time_motion(&input, &found.searched, progress)?;

@@ -211,7 +211,7 @@ impl Plan {
     /// `machine` on the circuit this plan was made on: its cross-over override applied
     /// ([`Machine::for_crossover`]), so whatever is evaluated on it is evaluated as planned.
     pub fn circuit_machine<'m>(&self, machine: &'m Machine) -> Cow<'m, Machine> {
-        machine.for_crossover(self.options.crossover)
+        machine.for_options(&self.options)
     }
 
     /// The reported motion re-evaluated with another payload at the same sample times (what-if),

@@ -132,6 +132,10 @@ pub struct PlanOptions {
     /// Cross-over valves (Sec. 2.1) on or off, overriding the machine file; `None` keeps the file's.
     #[serde(default)]
     pub crossover: Option<bool>,
+    /// How overrunning loads are braked: within the port reliefs (ours, the default) or free
+    /// (the thesis's reading).
+    #[serde(default)]
+    pub braking: crate::hydraulics::Braking,
     /// Least distance every arm part must keep from the obstacles, the ground and the machine's
     /// undercarriage along the whole motion (m, `collision/`).
     #[serde(default = "default_clearance_margin_m")]
@@ -166,6 +170,7 @@ impl Default for PlanOptions {
             jerk_limit: JerkLimit::Machine,
             min_tip_margin: default_min_tip_margin(),
             crossover: None,
+            braking: crate::hydraulics::Braking::Ports,
             clearance_margin_m: default_clearance_margin_m(),
         }
     }

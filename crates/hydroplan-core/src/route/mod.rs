@@ -165,7 +165,7 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
             reason: "give 0 s or more",
         });
     }
-    let machine = &*machine.for_crossover(req.plan.options.crossover);
+    let machine = &*machine.for_options(&req.plan.options);
     let base = PlanRequest {
         intervals: Intervals::Search,
         knot_tolerance_m: Vec::new(),
