@@ -1,6 +1,7 @@
 //! The hydraulics file's `[dynamics]` and `[feedback]` (SI units), which the dynamic twin needs
 //! beyond the steady-state circuit: the compliances C = V / β of eq. (2.11), the pump regulator's
-//! lag, the relief, check and make-up valves, the damping d of eq. (2.15), the PI gains.
+//! lag, the relief, check and make-up valves, the damping d of eq. (2.15), the PI gains, and
+//! `[tracking]`, the gains of the twin's tracking controller.
 
 /// Parameters of the dynamic model that the steady-state model does not need (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,4 +35,27 @@ pub struct FeedbackGains {
     pub kp: [f64; 3],
     /// Integral gain (V/(rad s)).
     pub ki: [f64; 3],
+}
+
+/// Gains of the twin's tracking controller (`[tracking]`; swing, boom, stick; SI units, volts
+/// on the valve's input): feedback on the joints' angles, velocities and hydraulic torques
+/// around the plan's open-loop voltages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingGains {
+    /// Angle gain (V/rad).
+    pub kp: [f64; 3],
+    /// Integral gain on the angle error (V/(rad s)).
+    pub ki: [f64; 3],
+    /// Velocity gain (V/(rad/s)).
+    pub kv: [f64; 3],
+    /// Gain on the hydraulic torque's excess over the planned torque (V/(N m)).
+    pub kt: [f64; 3],
+    /// Back-calculation time constant of the integrators' anti-windup (s).
+    pub anti_windup_s: f64,
+    /// Width of the smoothed dead-band inverse, in spool stroke (0 … 1).
+    pub deadband_width: f64,
+    /// Delay of the joints' measurements (s).
+    pub measurement_delay_s: f64,
+    /// Lag of the grapple behind the reference at which the reference's clock runs at half speed (m).
+    pub lag_at_half_speed_m: f64,
 }

@@ -6,8 +6,8 @@
 //! its solve), [`circuit`] (the two lines at the planner's demand: operating point, margins,
 //! k factors), [`crossover`] (the cross-over valves of Sec. 2.1, ours when
 //! [`Crossover::enabled`], in that solve), [`forward`] (the flows given spool displacements,
-//! for teleoperation) and [`dynamic`] (the file's `[dynamics]` and `[feedback]`, which only the
-//! dynamic twin reads).
+//! for teleoperation) and [`dynamic`] (the file's `[dynamics]`, `[feedback]` and `[tracking]`,
+//! which only the dynamic twin reads).
 
 pub mod circuit;
 pub mod crossover;
@@ -18,7 +18,7 @@ pub mod valve;
 
 pub use circuit::{Margin, OperatingPoint, scaling_factors};
 pub use crossover::{Crossover, CrossoverState, scaling_factors_crossover};
-pub use dynamic::{DynamicParams, FeedbackGains};
+pub use dynamic::{DynamicParams, FeedbackGains, TrackingGains};
 pub use forward::ForwardState;
 pub use tables::{PumpCurve, Table};
 pub use valve::{Valve, ValveInput, ValveState};
@@ -53,6 +53,8 @@ pub struct Hydraulics {
     pub dynamics: DynamicParams,
     /// The twin's PI gains on the joint angles (`[feedback]`).
     pub feedback: FeedbackGains,
+    /// The twin's tracking controller's gains (`[tracking]`).
+    pub tracking: TrackingGains,
 }
 
 /// What the three actuators ask at one instant (index 0 swing, 1 boom, 2 stick).

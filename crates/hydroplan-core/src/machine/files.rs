@@ -10,7 +10,9 @@ use serde::Deserialize;
 
 use crate::actuator::{Cylinder, SwingMotor};
 use crate::error::{Error, Result, line_col};
-use crate::hydraulics::{Crossover, DynamicParams, FeedbackGains, Hydraulics, PumpCurve, Table, Valve, ValveInput};
+use crate::hydraulics::{
+    Crossover, DynamicParams, FeedbackGains, Hydraulics, PumpCurve, Table, TrackingGains, Valve, ValveInput,
+};
 use crate::kinematics::Joints;
 
 use super::{Engine, FenceDefaults, machine_err};
@@ -30,6 +32,7 @@ pub(super) struct HydraulicsFile {
     valve_input: ValveInputFile,
     dynamics: DynamicsFile,
     feedback: FeedbackFile,
+    tracking: TrackingFile,
 }
 
 #[derive(Debug, Deserialize)]
@@ -56,6 +59,19 @@ struct DynamicsFile {
 struct FeedbackFile {
     kp_v_per_deg: [f64; 3],
     ki_v_per_deg_s: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrackingFile {
+    kp_v_per_deg: [f64; 3],
+    ki_v_per_deg_s: [f64; 3],
+    kv_v_per_deg_s: [f64; 3],
+    kt_v_per_knm: [f64; 3],
+    anti_windup_s: f64,
+    deadband_width: f64,
+    measurement_delay_s: f64,
+    lag_at_half_speed_mm: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -388,6 +404,7 @@ pub(super) fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, Str
         },
         dynamics: dynamics_from_file(&f.dynamics)?,
         feedback: feedback_from_file(&f.feedback)?,
+        tracking: tracking_from_file(&f.tracking)?,
     })
 }
 
@@ -444,6 +461,37 @@ fn feedback_from_file(f: &FeedbackFile) -> Result<FeedbackGains, String> {
     Ok(FeedbackGains {
         kp: per_rad("kp_v_per_deg", f.kp_v_per_deg)?,
         ki: per_rad("ki_v_per_deg_s", f.ki_v_per_deg_s)?,
+    })
+}
+
+/// `[tracking]` per radian and per N m; gains zero or more, the times and widths positive.
+fn tracking_from_file(f: &TrackingFile) -> Result<TrackingGains, String> {
+    let gains = |key: &str, g: [f64; 3], per_si: f64| {
+        if g.iter().all(|v| *v >= 0.0 && v.is_finite()) {
+            Ok(g.map(|v| v * per_si))
+        } else {
+            Err(format!(
+                "tracking.{key} must be three numbers of zero or more, got {g:?}"
+            ))
+        }
+    };
+    let positive = |key: &str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("tracking.{key} must be a positive number, got {v}"))
+        }
+    };
+    let per_deg = 1.0_f64.to_degrees();
+    Ok(TrackingGains {
+        kp: gains("kp_v_per_deg", f.kp_v_per_deg, per_deg)?,
+        ki: gains("ki_v_per_deg_s", f.ki_v_per_deg_s, per_deg)?,
+        kv: gains("kv_v_per_deg_s", f.kv_v_per_deg_s, per_deg)?,
+        kt: gains("kt_v_per_knm", f.kt_v_per_knm, 1e-3)?,
+        anti_windup_s: positive("anti_windup_s", f.anti_windup_s)?,
+        deadband_width: positive("deadband_width", f.deadband_width)?,
+        measurement_delay_s: positive("measurement_delay_s", f.measurement_delay_s)?,
+        lag_at_half_speed_m: positive("lag_at_half_speed_mm", f.lag_at_half_speed_mm)? * 1e-3,
     })
 }
 

@@ -1,11 +1,19 @@
 //! Flying a plan: the plan's open-loop valve voltages (u = (x_s + τ ẋ_s) / K of its spools, the
-//! remark closing Sec. 3.2.1) drive the dynamic model from the plan's start at rest, alone or
-//! with a PI correction of each spool on its joint's angle; the simulated motion is compared
-//! with the planned one sample by sample, and the pumps' work is accounted for.
+//! remark closing Sec. 3.2.1) drive the dynamic model from the plan's start at rest, alone, with
+//! a PI correction of each spool on its joint's angle, or as the feedforward of the tracking
+//! controller ([`super::track`]); the flight runs on past the plan's end until the grapple
+//! settles ([`MAX_SETTLE_S`] at most), the planned position held at the last knot. The simulated
+//! motion is compared with the planned one sample by sample ([`super::metrics`]), and the
+//! pumps' work is accounted for.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
+use super::metrics::{
+    CONTOUR_WINDOW_S, MAX_SETTLE_S, PlannedPath, VALVE_PASSING_M3_S, arrival_time, distance, settle_index,
+    swing_overrun, time_passing,
+};
 use super::model::{Drive, Model, drop_for, holding_pressures, ix, relief_settings, scales};
+use super::track::Tracker;
 use super::{EnergyBudget, EnergyTerm};
 use crate::error::{Error, Result};
 use crate::kinematics::Joints;
@@ -20,24 +28,31 @@ const OUTPUT_STEP_S: f64 = 0.01;
 const RTOL: f64 = 1e-7;
 /// Most solver steps per second of motion (a stalled integration stops with an error).
 const MAX_STEPS_PER_S: f64 = 20_000.0;
+/// Length of each stretch the flight is run on by past the plan's end while it waits to settle (s).
+const SETTLE_CHUNK_S: f64 = 0.5;
 
-/// How the spools are driven.
+/// How the spools are driven: open loop, or open loop with feedback (Sec. 2.2, 3.2.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Feedback {
     /// The plan's open-loop voltages alone.
-    #[default]
     None,
     /// The open-loop voltages plus a PI correction on each joint's angle error.
     Pi,
+    /// The tracking controller ([`super::track`]): the open-loop voltages as feedforward plus
+    /// feedback on the joints' angles, velocities and hydraulic torques, measured with a delay,
+    /// the reference's clock slowed while the grapple lags.
+    #[default]
+    Track,
 }
 
 impl Feedback {
-    /// The CLI's name: `none` or `pi`.
+    /// The CLI's name: `none`, `pi` or `track`.
     pub fn name(self) -> &'static str {
         match self {
             Feedback::None => "none",
             Feedback::Pi => "pi",
+            Feedback::Track => "track",
         }
     }
 }
@@ -72,28 +87,64 @@ pub struct FlightSample {
     pub chambers: [f64; 6],
     /// Simulated spools, signed (swing, boom, stick).
     pub spools: [f64; 3],
+    /// Planned joint angles at the same time (rad; the last knot's past the plan's end).
+    pub planned_joints: Joints,
+    /// The reference's progress along the plan (s of planned time): the time itself, clamped
+    /// to the plan's end, but for the tracking controller's slowed clock.
+    pub progress_s: f64,
+    /// Simulated grapple speed (m/s), eq. (A.2) differentiated.
+    pub speed_m_s: f64,
+    /// Contour deviation: distance to the nearest planned grapple point within
+    /// [`CONTOUR_WINDOW_S`] of the progress (m).
+    pub contour_m: f64,
+    /// Flow of the make-up check valve that passes most (m³/s).
+    pub makeup_flow: f64,
+    /// Flow of the port relief valve that passes most (m³/s).
+    pub port_relief_flow: f64,
 }
 
 /// A flown plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Flight {
-    /// Samples every 10 ms from the start to the plan's end.
+    /// Samples every 10 ms from the start to the plan's end, then on until the grapple settles
+    /// (at most [`MAX_SETTLE_S`] more).
     pub samples: Vec<FlightSample>,
     /// The plan's motion time (s).
     pub motion_time_s: f64,
     /// How the spools were driven.
     pub feedback: Feedback,
-    /// Largest grapple deviation from the plan (m).
+    /// Largest grapple deviation from the plan over the plan's motion (m).
     pub max_deviation_m: f64,
-    /// Root mean square of the deviation over the samples (m).
+    /// Root mean square of the deviation over the plan's motion (m).
     pub rms_deviation_m: f64,
     /// Deviation at the plan's end time (m).
     pub end_deviation_m: f64,
+    /// Largest contour deviation, [`FlightSample::contour_m`] (m).
+    pub max_contour_m: f64,
+    /// Root mean square of the contour deviation over the samples (m).
+    pub rms_contour_m: f64,
+    /// First time the grapple is at the last knot and at rest ([`arrival_time`]; s).
+    pub arrival_time_s: Option<f64>,
+    /// When the grapple had settled past the reference's end ([`settle_index`]; s).
+    pub settled_at_s: Option<f64>,
+    /// Distance from the last knot once settled, or at the last sample if it never settles (m).
+    pub end_error_m: f64,
+    /// Largest swing overrun past the end of a monotone stretch of the planned swing
+    /// ([`swing_overrun`]; rad).
+    pub swing_overrun_rad: f64,
+    /// Samples where a make-up check valve passes more than [`VALVE_PASSING_M3_S`].
+    pub makeup_samples: usize,
+    /// Samples where a port relief valve passes more than [`VALVE_PASSING_M3_S`].
+    pub port_relief_samples: usize,
+    /// Time a make-up check valve passes more than [`VALVE_PASSING_M3_S`] (s).
+    pub makeup_s: f64,
+    /// Time a port relief valve passes more than [`VALVE_PASSING_M3_S`] (s).
+    pub port_relief_s: f64,
     /// Highest pressure anywhere in the circuit (Pa).
     pub max_pressure_pa: f64,
     /// Largest excess of any node's pressure over its relief setting (Pa; negative: never reached).
     pub max_over_relief_pa: f64,
-    /// Where the pumps' work went.
+    /// Where the pumps' work went over the plan's motion.
     pub energy: EnergyBudget,
     /// Solver steps taken.
     pub steps: usize,
@@ -193,7 +244,8 @@ pub(super) fn initial_state(machine: &Machine, model: &Model, first: &Sample) ->
 }
 
 /// Flies `plan` through the dynamic model (with the cross-overs as the plan was made), its
-/// spools driven by the plan's open-loop voltages, with `feedback`.
+/// spools driven by the plan's open-loop voltages, with `feedback`; past the plan's end it
+/// runs on until the grapple settles, [`MAX_SETTLE_S`] at most.
 pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight> {
     let machine = &*plan.circuit_machine(machine);
     let h = &machine.hydraulics;
@@ -207,43 +259,114 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
         .collect();
     let main = valve_voltages(&h.valve_input, &samples);
     let xo = cross_over_voltages(machine, &samples);
-    let volts: Vec<[f64; 5]> = main
+    let mut volts: Vec<[f64; 5]> = main
         .iter()
         .zip(&xo)
         .map(|(m, x)| [m[0], m[1], m[2], x[0], x[1]])
         .collect();
+    // Past the plan's end the spools hold where the plan left them, x_s / K without the rate
+    // term of the last step (which would hold the lead that closes the spools).
+    let mut drive_times = times.clone();
+    if let Some(end) = samples.last() {
+        let gain = h.valve_input.gain_per_volt;
+        let main_end: [f64; 3] = std::array::from_fn(|j| {
+            let v = end.state.vel[j];
+            if v == 0.0 {
+                0.0
+            } else {
+                v.signum() * end.hydraulics.valves[j].spool / gain
+            }
+        });
+        let xo_end: [f64; 2] = std::array::from_fn(|i| end.hydraulics.crossover.valves[i].spool.clamp(0.0, 1.0) / gain);
+        drive_times.push(duration + DRIVE_STEP_S);
+        volts.push([main_end[0], main_end[1], main_end[2], xo_end[0], xo_end[1]]);
+    }
     let reference = |t: f64| plan.at(t.clamp(0.0, duration));
+    let tracker = Tracker {
+        hyd: h,
+        reference: &reference,
+        kinematics: &machine.kinematics,
+        duration,
+        times: times.clone(),
+        torques: samples.iter().map(|s| s.torque).collect(),
+    };
     let model = Model {
         hyd: h,
         chain: &chain,
         drive: Drive {
-            times: times.clone(),
-            volts: volts.clone(),
+            times: drive_times,
+            volts,
         },
         reference: (feedback == Feedback::Pi).then_some(&reference as _),
+        track: (feedback == Feedback::Track).then_some(&tracker),
         compliance: compliances(machine),
         crossover: h.crossover_on(),
     };
-    let y0 = initial_state(machine, &model, &samples[0]);
+    let mut y0 = initial_state(machine, &model, &samples[0]);
+    let sc = scales();
+    if feedback == Feedback::Track {
+        let si: Vec<f64> = (0..ix::N).map(|i| y0[i] * sc[i]).collect();
+        for (i, m) in tracker.initial_delay_states(&si).iter().enumerate() {
+            y0[ix::MEASURED + i] = m / sc[ix::MEASURED + i];
+        }
+    }
     let outputs = (duration / OUTPUT_STEP_S).ceil().max(1.0) as usize;
     let t_out: Vec<f64> = (0..=outputs).map(|i| duration * i as f64 / outputs as f64).collect();
-    let (columns, steps) = integrate(&model, &y0, &t_out)?;
-    let sc = scales();
+    let kin = &machine.kinematics;
+    let progress = |t: f64, y: &[f64; ix::N]| {
+        if feedback == Feedback::Track {
+            y[ix::PROGRESS].min(duration)
+        } else {
+            t.min(duration)
+        }
+    };
+    let speed = |y: &[f64; ix::N]| {
+        let theta: Joints = std::array::from_fn(|j| y[ix::THETA + j]);
+        let omega: Joints = std::array::from_fn(|j| y[ix::OMEGA + j]);
+        let v = kin.velocity(&theta, &omega);
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+    };
+    // The flight may stop once the grapple has been at rest for the hold past the reference's end.
+    let settled = |ts: &[f64], ys: &[[f64; ix::N]]| {
+        let end = ts
+            .iter()
+            .zip(ys)
+            .find(|(t, y)| progress(**t, y) >= duration)
+            .map(|(t, _)| *t);
+        let still: Vec<FlightSample> = ts
+            .iter()
+            .zip(ys)
+            .map(|(t, y)| FlightSample {
+                t: *t,
+                speed_m_s: speed(y),
+                ..FlightSample::default()
+            })
+            .collect();
+        end.and_then(|from| settle_index(&still, from.max(duration)))
+    };
+    let (mut columns, steps, mut t_all) = integrate(&model, &y0, &t_out, &settled)?;
+    if let Some(last) = settled(&t_all, &columns) {
+        columns.truncate(last + 1);
+        t_all.truncate(last + 1);
+    }
     let mut out = Vec::with_capacity(columns.len());
     let mut max_over_relief = f64::NEG_INFINITY;
     let reliefs = relief_settings(h);
-    for (t, y) in t_out.iter().zip(&columns) {
+    let path = PlannedPath::new(times.clone(), samples.iter().map(|s| s.xyz).collect());
+    for (t, y) in t_all.iter().zip(&columns) {
         let mut dy = [0.0; ix::N];
         let aux = model.rhs(*t, y, &mut dy);
         let joints: Joints = std::array::from_fn(|j| y[ix::THETA + j]);
         let xyz = machine.kinematics.forward(&joints);
-        let planned_xyz = machine.kinematics.forward(&plan.at(*t).pos);
+        let planned_joints = plan.at(t.min(duration)).pos;
+        let planned_xyz = machine.kinematics.forward(&planned_joints);
         let pressures: Vec<f64> = (0..ix::PRESSURES)
             .map(|i| y[ix::PRESSURE + i] * sc[ix::PRESSURE + i])
             .collect();
         for (p, r) in pressures.iter().zip(&reliefs) {
             max_over_relief = max_over_relief.max(p - r);
         }
+        let progress_s = progress(*t, y);
         out.push(FlightSample {
             t: *t,
             joints,
@@ -258,9 +381,17 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
             max_pressure: pressures.iter().fold(f64::NEG_INFINITY, |m, p| m.max(*p)),
             chambers: std::array::from_fn(|c| pressures[ix::PRESSURES - 6 + c]),
             spools: std::array::from_fn(|j| y[ix::SPOOL + j]),
+            planned_joints,
+            progress_s,
+            speed_m_s: speed(y),
+            contour_m: path.contour_distance(&xyz, progress_s, CONTOUR_WINDOW_S),
+            makeup_flow: aux.makeup_max,
+            port_relief_flow: aux.port_relief_max,
         });
     }
-    let (first, last) = (&columns[0], &columns[columns.len() - 1]);
+    // The energy account and the deviation are the plan's motion's, as before the run-on.
+    let motion = &out[..=outputs.min(out.len() - 1)];
+    let (first, last) = (&columns[0], &columns[outputs.min(columns.len() - 1)]);
     let term = |e: EnergyTerm| (last[ix::ENERGY + e as usize] - first[ix::ENERGY + e as usize]) * 1e3;
     let ((k0, u0), (k1, u1)) = (model.mechanical_energy(first), model.mechanical_energy(last));
     let energy = EnergyBudget {
@@ -275,13 +406,32 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
         kinetic_j: k1 - k0,
         potential_j: u1 - u0,
     };
-    let deviations: Vec<f64> = out.iter().map(|s| s.deviation_m).collect();
+    let rms = |v: &mut dyn Iterator<Item = f64>| {
+        let (sum, n) = v.fold((0.0, 0usize), |(s, n), d| (s + d * d, n + 1));
+        (sum / n.max(1) as f64).sqrt()
+    };
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0_f64, f64::max);
+    let end_knot = machine.kinematics.forward(&plan.at(duration).pos);
+    let settle = settled(&t_all, &columns);
+    let at_rest = settle.map_or(&out[out.len() - 1], |i| &out[i]);
+    let (makeup_samples, makeup_s) = time_passing(&out, |s| s.makeup_flow > VALVE_PASSING_M3_S);
+    let (port_relief_samples, port_relief_s) = time_passing(&out, |s| s.port_relief_flow > VALVE_PASSING_M3_S);
     Ok(Flight {
         motion_time_s: duration,
         feedback,
-        max_deviation_m: deviations.iter().fold(0.0, |m: f64, d| m.max(*d)),
-        rms_deviation_m: (deviations.iter().map(|d| d * d).sum::<f64>() / deviations.len() as f64).sqrt(),
-        end_deviation_m: *deviations.last().unwrap_or(&0.0),
+        max_deviation_m: max(&mut motion.iter().map(|s| s.deviation_m)),
+        rms_deviation_m: rms(&mut motion.iter().map(|s| s.deviation_m)),
+        end_deviation_m: motion.last().map_or(0.0, |s| s.deviation_m),
+        max_contour_m: max(&mut out.iter().map(|s| s.contour_m)),
+        rms_contour_m: rms(&mut out.iter().map(|s| s.contour_m)),
+        arrival_time_s: arrival_time(&out, &end_knot),
+        settled_at_s: settle.map(|i| out[i].t),
+        end_error_m: distance(&at_rest.xyz, &end_knot),
+        swing_overrun_rad: swing_overrun(&out),
+        makeup_samples,
+        port_relief_samples,
+        makeup_s,
+        port_relief_s,
         max_pressure_pa: out.iter().fold(f64::NEG_INFINITY, |m, s| m.max(s.max_pressure)),
         max_over_relief_pa: max_over_relief,
         energy,
@@ -290,18 +440,37 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
     })
 }
 
+/// The stop test of [`integrate`]'s run-on: given the output times and states so far, the
+/// index of the output where the flight may end, if it may.
+pub(super) type Settled<'a> = &'a dyn Fn(&[f64], &[[f64; ix::N]]) -> Option<usize>;
+
 /// Integrates `model` from `y0` (scaled state) at `t_out[0]` and reports the state at each of
-/// `t_out` (increasing, the first the start), with the solver's step count.
-pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Result<(Vec<[f64; ix::N]>, usize)> {
+/// `t_out` (increasing, the first the start), then on in stretches of [`SETTLE_CHUNK_S`] at the
+/// same spacing until `settled` says the flight may end or [`MAX_SETTLE_S`] have passed; with
+/// the solver's step count and every output time.
+pub(super) fn integrate(
+    model: &Model,
+    y0: &[f64; ix::N],
+    t_out: &[f64],
+    settled: Settled,
+) -> Result<(Vec<[f64; ix::N]>, usize, Vec<f64>)> {
     let atol: Vec<f64> = (0..ix::N)
         .map(|i| match i {
             i if i < ix::SPOOL => 1e-8,
             i if i < ix::PRESSURE => 1e-7,
             i if i < ix::INTEGRAL => 1e-6,
             i if i < ix::ENERGY => 1e-9,
-            _ => 1e-7,
+            i if i < ix::PROGRESS => 1e-7,
+            ix::PROGRESS => 1e-8,
+            i if i < ix::MEASURED + 3 => 1e-8,
+            i if i < ix::MEASURED + 6 => 1e-7,
+            _ => 1e-6,
         })
         .collect();
+    // Columns of the Jacobian that nothing reads are zero: the energy quadratures always, the
+    // controller's states when it is off.
+    let unread_from = if model.track.is_some() { ix::ENERGY } else { ix::UNREAD };
+    let unread = |i: usize| (ix::ENERGY..ix::PROGRESS).contains(&i) || i >= unread_from;
     let jacobian_base = std::cell::RefCell::new((Vec::<f64>::new(), vec![0.0; ix::N]));
     let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
         model.rhs(t, x, y);
@@ -309,7 +478,11 @@ pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Resu
     // Jacobian–vector product by a forward difference, the base point's value kept between the
     // columns diffsol asks for at one point.
     let jvp = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-        let vmax = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        let vmax = v
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !unread(*i))
+            .fold(0.0f64, |m, (_, a)| m.max(a.abs()));
         if vmax == 0.0 {
             y.fill(0.0);
             return;
@@ -321,7 +494,12 @@ pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Resu
         }
         let xmax = x.iter().fold(0.0f64, |m, a| m.max(a.abs()));
         let eps = 1.5e-8 * (1.0 + xmax) / vmax;
-        let shifted: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + eps * b).collect();
+        let shifted: Vec<f64> = x
+            .iter()
+            .zip(v)
+            .enumerate()
+            .map(|(i, (a, b))| if unread(i) { *a } else { a + eps * b })
+            .collect();
         let mut f = vec![0.0; ix::N];
         model.rhs(t, &shifted, &mut f);
         for i in 0..ix::N {
@@ -340,29 +518,43 @@ pub(super) fn integrate(model: &Model, y0: &[f64; ix::N], t_out: &[f64]) -> Resu
         .init(move |_p, _t, y: &mut [f64]| y.copy_from_slice(&start), ix::N)
         .build()
         .map_err(|e| stop(t0, e.to_string()))?;
-    let span = t_out.last().map_or(0.0, |t| t - t0);
+    let end = t_out.last().copied().unwrap_or(t0);
+    let span = end - t0 + MAX_SETTLE_S;
     problem.ode_options.max_number_timesteps = (MAX_STEPS_PER_S * span.max(1.0)) as usize;
     let mut solver = problem.bdf::<NalgebraLU<f64>>().map_err(|e| stop(t0, e.to_string()))?;
-    let (ys, _) = solver
-        .solve_dense(&t_out[1..])
-        .map_err(|e| stop(solver.state().t, e.to_string()))?;
+    let mut columns: Vec<[f64; ix::N]> = vec![*y0];
+    let mut times: Vec<f64> = vec![t0];
+    let mut next: Vec<f64> = t_out[1..].to_vec();
+    let chunk = (SETTLE_CHUNK_S / OUTPUT_STEP_S).round() as usize;
+    let last_out = (MAX_SETTLE_S / OUTPUT_STEP_S).round() as usize;
+    let mut run_on = 0;
+    while !next.is_empty() {
+        let (ys, _) = solver
+            .solve_dense(&next)
+            .map_err(|e| stop(solver.state().t, e.to_string()))?;
+        columns.extend((0..next.len()).map(|c| std::array::from_fn(|i| ys[(i, c)])));
+        times.append(&mut next);
+        if run_on >= last_out || settled(&times, &columns).is_some() {
+            break;
+        }
+        let upto = (run_on + chunk).min(last_out);
+        next = (run_on + 1..=upto).map(|k| end + k as f64 * OUTPUT_STEP_S).collect();
+        run_on = upto;
+    }
     let steps = solver.get_statistics().number_of_steps;
-    let columns = std::iter::once(*y0)
-        .chain((0..t_out.len() - 1).map(|c| std::array::from_fn(|i| ys[(i, c)])))
-        .collect();
-    Ok((columns, steps))
+    Ok((columns, steps, times))
 }
 
 impl Flight {
-    /// Fuel the engine burns over the flight (g): the pumps' power at each sample through the
-    /// engine's fuel map.
+    /// Fuel the engine burns over the plan's motion (g): the pumps' power at each sample through
+    /// the engine's fuel map.
     pub fn fuel_g(&self, engine: &crate::machine::Engine) -> f64 {
-        let power: Vec<(f64, f64)> = self.samples.iter().map(|s| (s.t, s.pump_power_w)).collect();
+        let power: Vec<(f64, f64)> = self
+            .samples
+            .iter()
+            .take_while(|s| s.t <= self.motion_time_s + 1e-9)
+            .map(|s| (s.t, s.pump_power_w))
+            .collect();
         engine.fuel_g(&power)
     }
-}
-
-/// Euclidean distance between two points (m).
-fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -13,8 +13,10 @@
 //! a first-order lag; relief valves open with a linear override; load-check and make-up check
 //! valves keep oil from flowing back. Orifices are laminar below a small drop and check valves
 //! open over a small width ([`orifice`]), so the implicit solver's Newton steps converge.
-//! Every parameter is in the hydraulics file's `[dynamics]` and `[feedback]` sections
-//! ([`DynamicParams`](crate::hydraulics::DynamicParams), [`FeedbackGains`](crate::hydraulics::FeedbackGains)).
+//! Every parameter is in the hydraulics file's `[dynamics]`, `[feedback]` and `[tracking]` sections
+//! ([`DynamicParams`](crate::hydraulics::DynamicParams), [`FeedbackGains`](crate::hydraulics::FeedbackGains),
+//! [`TrackingGains`](crate::hydraulics::TrackingGains)). What a flight reports is in [`metrics`]; the
+//! tracking controller is in `track.rs` ([`Feedback::Track`]).
 //!
 //! Still left out: leakage, the chambers' volume change over a stroke in C, hose and line
 //! pressure drops, the engine's speed droop, the cylinders' end cushions, the valves' flow
@@ -23,10 +25,12 @@
 //! Jacobian by forward differences of the right-hand side.
 
 mod flight;
+pub mod metrics;
 mod model;
 pub mod orifice;
 #[cfg(test)]
 mod tests;
+mod track;
 
 pub use flight::{Feedback, Flight, FlightSample, fly};
 

@@ -30,12 +30,21 @@ pub(super) mod ix {
     pub const PRESSURE: usize = 12;
     /// Number of pressure nodes.
     pub const PRESSURES: usize = 11;
-    /// Integral of each joint's angle error (rad s), 3.
+    /// Integral of each joint's angle error (rad s; the tracking controller's: in spool
+    /// stroke), 3.
     pub const INTEGRAL: usize = 23;
     /// Energy quadratures (kJ), [`super::EnergyTerm`] order.
     pub const ENERGY: usize = 26;
+    /// The tracking controller's progress s along the plan (s of planned time).
+    pub const PROGRESS: usize = 33;
+    /// The tracking controller's delay states (Padé), one per measured signal: angles (rad),
+    /// velocities (rad/s), hydraulic torques (kN m), 9.
+    pub const MEASURED: usize = 34;
     /// Number of states.
-    pub const N: usize = 33;
+    pub const N: usize = 43;
+    /// First of the states nothing else in the right-hand side reads when the tracking
+    /// controller is off (the energy quadratures and the controller's own states).
+    pub const UNREAD: usize = ENERGY;
 }
 
 /// Pressure node indices within [`ix::PRESSURE`].
@@ -53,7 +62,8 @@ pub(super) fn scales() -> [f64; ix::N] {
     std::array::from_fn(|i| match i {
         ix::Q_PUMP => 1e-3,
         i if (ix::PRESSURE..ix::PRESSURE + ix::PRESSURES).contains(&i) => 1e6,
-        i if i >= ix::ENERGY => 1e3,
+        i if (ix::ENERGY..ix::PROGRESS).contains(&i) => 1e3,
+        i if i >= ix::MEASURED + 6 => 1e3,
         _ => 1.0,
     })
 }
@@ -70,7 +80,7 @@ pub(super) struct Drive {
 
 impl Drive {
     /// The voltages at time t (held at the ends).
-    fn at(&self, t: f64) -> [f64; 5] {
+    pub(super) fn at(&self, t: f64) -> [f64; 5] {
         let i = self.times.partition_point(|&x| x <= t);
         if i == 0 {
             return self.volts[0];
@@ -97,6 +107,8 @@ pub(super) struct Model<'a> {
     pub drive: Drive,
     /// The planned motion, when the PI correction is on.
     pub reference: Option<Reference<'a>>,
+    /// The tracking controller, when it drives the spools (instead of the PI correction).
+    pub track: Option<&'a super::track::Tracker<'a>>,
     /// Compliance C = V / β of each pressure node (m³/Pa), eq. (2.11).
     pub compliance: [f64; ix::PRESSURES],
     /// Whether the cross-over valves are in the circuit.
@@ -110,6 +122,10 @@ pub(super) struct Aux {
     pub relief_flow: f64,
     /// Power the two pumps deliver, (P1 + P2) q (W).
     pub pump_power: f64,
+    /// Flow of the make-up check valve that passes most (m³/s).
+    pub makeup_max: f64,
+    /// Flow of the port relief valve that passes most (m³/s).
+    pub port_relief_max: f64,
 }
 
 /// The chamber that moves joint j towards larger θ when fed, and the other one: (plus, minus)
@@ -124,27 +140,35 @@ fn chambers_of(j: usize, jac: f64) -> (usize, usize) {
 
 impl Model<'_> {
     /// The valve stage: each spool's rate from its voltage, τ ẋ_s + x_s = K u (the pilot
-    /// saturating at full stroke), with the PI correction added to the open-loop voltage.
+    /// saturating at full stroke), with the PI correction added to the open-loop voltage, or
+    /// the spools' targets from the tracking controller.
     fn spool_rates(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let input = &self.hyd.valve_input;
-        let volts = self.drive.at(t);
-        let mut u = [volts[0], volts[1], volts[2]];
-        if let Some(reference) = self.reference {
-            let planned = reference(t).pos;
-            let g = &self.hyd.feedback;
-            for j in 0..3 {
-                let e = planned[j] - y[ix::THETA + j];
-                u[j] += g.kp[j] * e + g.ki[j] * y[ix::INTEGRAL + j];
-                dy[ix::INTEGRAL + j] = e;
-            }
-        } else {
-            for j in 0..3 {
-                dy[ix::INTEGRAL + j] = 0.0;
-            }
+        for i in ix::PROGRESS..ix::N {
+            dy[i] = 0.0;
         }
+        let (volts, targets) = if let Some(track) = self.track {
+            track.spool_targets(y, &self.drive, dy)
+        } else {
+            let volts = self.drive.at(t);
+            let mut u = [volts[0], volts[1], volts[2]];
+            if let Some(reference) = self.reference {
+                let planned = reference(t).pos;
+                let g = &self.hyd.feedback;
+                for j in 0..3 {
+                    let e = planned[j] - y[ix::THETA + j];
+                    u[j] += g.kp[j] * e + g.ki[j] * y[ix::INTEGRAL + j];
+                    dy[ix::INTEGRAL + j] = e;
+                }
+            } else {
+                for j in 0..3 {
+                    dy[ix::INTEGRAL + j] = 0.0;
+                }
+            }
+            (volts, u.map(|u| (input.gain_per_volt * u).clamp(-1.0, 1.0)))
+        };
         for j in 0..3 {
-            let target = (input.gain_per_volt * u[j]).clamp(-1.0, 1.0);
-            dy[ix::SPOOL + j] = (target - y[ix::SPOOL + j]) / input.time_constant_s;
+            dy[ix::SPOOL + j] = (targets[j] - y[ix::SPOOL + j]) / input.time_constant_s;
         }
         for i in 0..2 {
             let target = if self.crossover {
@@ -236,16 +260,22 @@ impl Model<'_> {
         }
         // Relief valves: main relief on each pump line, a port relief on every chamber.
         let mut relief_flow = 0.0;
+        let mut port_relief_max = 0.0_f64;
         let settings = relief_settings(h);
         let relieved = [P1, P2].into_iter().chain(CHAMBER..ix::PRESSURES);
         for (node, setting) in relieved.map(|n| (n, settings[n])) {
             let q_r = relief(p[node], setting, d.relief_override, d.relief_full_flow, lam);
             relief_flow += q_r;
+            if node >= CHAMBER {
+                port_relief_max = port_relief_max.max(q_r);
+            }
             pass(q_r, Some(node), None, super::EnergyTerm::Relief);
         }
         // Make-up check valves from tank into every chamber.
+        let mut makeup_max = 0.0_f64;
         for c in 0..6 {
             let q_m = checked_orifice(k * d.makeup_area, pt - p[CHAMBER + c], lam);
+            makeup_max = makeup_max.max(q_m);
             pass(q_m, None, Some(CHAMBER + c), super::EnergyTerm::MakeUp);
         }
         heat[super::EnergyTerm::ReturnLine as usize] = pt * to_tank;
@@ -295,6 +325,8 @@ impl Model<'_> {
         Aux {
             relief_flow,
             pump_power: heat[super::EnergyTerm::PumpWork as usize],
+            makeup_max,
+            port_relief_max,
         }
     }
 

@@ -58,13 +58,14 @@ fn a_spool_step_follows_the_valve_lag_and_builds_pressure_by_eq_2_11() {
             volts: vec![[0.0, u, 0.0, 0.0, 0.0]; 2],
         },
         reference: None,
+        track: None,
         compliance: super::flight::compliances(&m),
         crossover: false,
     };
     let first = crate::planner::evaluate_state(&m, &chain, 0.0, plan.at(0.0));
     let y0 = super::flight::initial_state(&m, &model, &first);
     let times: Vec<f64> = (0..=40).map(|i| f64::from(i) * 0.005).collect();
-    let (ys, _) = super::flight::integrate(&model, &y0, &times).unwrap();
+    let (ys, _, _) = super::flight::integrate(&model, &y0, &times, &|_, _| Some(0)).unwrap();
     let (gain, tau) = (h.valve_input.gain_per_volt, h.valve_input.time_constant_s);
     for (t, y) in times.iter().zip(&ys) {
         // τ ẋ + x = K u from rest: x = K u (1 − e^(−t/τ)).
