@@ -60,6 +60,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             f.port_relief_s,
             f.steps
         );
+        if std::env::var("VERBOSE").is_ok() {
+            for s in f.samples.iter().step_by(25) {
+                println!(
+                    "    t {:6.2} s {:6.2} joints {:8.2} {:8.2} {:8.2} planned {:8.2} {:8.2} {:8.2} spools {:6.3} {:6.3} {:6.3} dev {:6.0} contour {:6.0} speed {:5.2}",
+                    s.t,
+                    s.progress_s,
+                    s.joints[0].to_degrees(),
+                    s.joints[1].to_degrees(),
+                    s.joints[2].to_degrees(),
+                    s.planned_joints[0].to_degrees(),
+                    s.planned_joints[1].to_degrees(),
+                    s.planned_joints[2].to_degrees(),
+                    s.spools[0],
+                    s.spools[1],
+                    s.spools[2],
+                    s.deviation_m * 1e3,
+                    s.contour_m * 1e3,
+                    s.speed_m_s
+                );
+            }
+        }
     }
     Ok(())
 }

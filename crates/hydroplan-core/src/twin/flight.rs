@@ -264,10 +264,10 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
         .zip(&xo)
         .map(|(m, x)| [m[0], m[1], m[2], x[0], x[1]])
         .collect();
-    // Past the plan's end the spools hold where the plan left them, x_s / K without the rate
-    // term of the last step (which would hold the lead that closes the spools).
-    let mut drive_times = times.clone();
-    if let Some(end) = samples.last() {
+    // At and past the plan's end the spools hold where the plan left them, x_s / K without the
+    // one-sided rate term of the last step (held, that lead would drive the closed spools open
+    // the other way).
+    if let (Some(end), Some(last)) = (samples.last(), volts.last_mut()) {
         let gain = h.valve_input.gain_per_volt;
         let main_end: [f64; 3] = std::array::from_fn(|j| {
             let v = end.state.vel[j];
@@ -278,8 +278,7 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
             }
         });
         let xo_end: [f64; 2] = std::array::from_fn(|i| end.hydraulics.crossover.valves[i].spool.clamp(0.0, 1.0) / gain);
-        drive_times.push(duration + DRIVE_STEP_S);
-        volts.push([main_end[0], main_end[1], main_end[2], xo_end[0], xo_end[1]]);
+        *last = [main_end[0], main_end[1], main_end[2], xo_end[0], xo_end[1]];
     }
     let reference = |t: f64| plan.at(t.clamp(0.0, duration));
     let tracker = Tracker {
@@ -294,7 +293,7 @@ pub fn fly(machine: &Machine, plan: &Plan, feedback: Feedback) -> Result<Flight>
         hyd: h,
         chain: &chain,
         drive: Drive {
-            times: drive_times,
+            times: times.clone(),
             volts,
         },
         reference: (feedback == Feedback::Pi).then_some(&reference as _),
