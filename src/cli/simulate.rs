@@ -13,9 +13,11 @@ use super::plan_flags::{Files, PlanArgs, planned};
 /// `simulate` arguments: `plan`'s, with --csv and --json for the simulation's output.
 #[derive(Debug, Args)]
 pub(super) struct SimulateArgs {
-    /// How the spools are driven: none (the plan's open-loop voltages) or pi (plus a PI
-    /// correction of each spool on its joint's angle, gains in the hydraulics file's [feedback]).
-    #[arg(long, value_enum, default_value_t = FeedbackArg::None)]
+    /// How the spools are driven: track (the default: the plan's open-loop voltages as
+    /// feedforward of a tracking controller on the joints' angles, velocities and pressures,
+    /// gains in the hydraulics file's [tracking]), none (the open-loop voltages alone) or pi
+    /// (plus a PI correction of each spool on its joint's angle, gains in [feedback]).
+    #[arg(long, value_enum, default_value_t = FeedbackArg::Track)]
     feedback: FeedbackArg,
     #[command(flatten)]
     plan: PlanArgs,
@@ -26,6 +28,7 @@ pub(super) struct SimulateArgs {
 enum FeedbackArg {
     None,
     Pi,
+    Track,
 }
 
 /// The simulation's CSV columns, one row per sample (units in the names).
@@ -56,6 +59,11 @@ pub const CSV_COLUMNS: &[&str] = &[
     "boom_rod_mpa",
     "stick_cap_mpa",
     "stick_rod_mpa",
+    "contour_mm",
+    "speed_m_s",
+    "progress_s",
+    "makeup_lpm",
+    "port_relief_lpm",
 ];
 
 /// Writes the flight's samples as CSV ([`CSV_COLUMNS`]).
@@ -89,6 +97,11 @@ pub fn write_csv(flight: &Flight, mut w: impl Write) -> std::io::Result<()> {
             s.chambers[3] / 1e6,
             s.chambers[4] / 1e6,
             s.chambers[5] / 1e6,
+            s.contour_m * 1e3,
+            s.speed_m_s,
+            s.progress_s,
+            s.makeup_flow * 60_000.0,
+            s.port_relief_flow * 60_000.0,
         ];
         let text: Vec<String> = row.iter().map(|v| format!("{v:.6}")).collect();
         writeln!(w, "{}", text.join(","))?;
@@ -114,6 +127,16 @@ pub fn to_json(flight: &Flight, fuel_g: f64, wall_ms: f64) -> serde_json::Value 
         "solver_steps": flight.steps,
         "simulation_ms": wall_ms,
         "samples": flight.samples.len(),
+        "max_contour_mm": flight.max_contour_m * 1e3,
+        "rms_contour_mm": flight.rms_contour_m * 1e3,
+        "arrival_time_s": flight.arrival_time_s,
+        "settled_at_s": flight.settled_at_s,
+        "end_error_mm": flight.end_error_m * 1e3,
+        "swing_overrun_deg": flight.swing_overrun_rad.to_degrees(),
+        "makeup_samples": flight.makeup_samples,
+        "port_relief_samples": flight.port_relief_samples,
+        "makeup_s": flight.makeup_s,
+        "port_relief_s": flight.port_relief_s,
     })
 }
 
@@ -123,6 +146,7 @@ pub(super) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
     let feedback = match a.feedback {
         FeedbackArg::None => Feedback::None,
         FeedbackArg::Pi => Feedback::Pi,
+        FeedbackArg::Track => Feedback::Track,
     };
     let started = Instant::now();
     let flight = fly(&machine, &p, feedback)?;
@@ -142,6 +166,26 @@ pub(super) fn simulate_cmd(files: &Files, a: &SimulateArgs) -> Result<()> {
         flight.max_deviation_m * 1e3,
         flight.rms_deviation_m * 1e3,
         flight.end_deviation_m * 1e3
+    )?;
+    let arrival = flight
+        .arrival_time_s
+        .map_or_else(|| "never".to_string(), |t| format!("at {t:.3} s"));
+    outln!(
+        "  contour deviation:  max {:.1} mm, rms {:.1} mm; arrival {arrival}; end error {:.1} mm{}; swing overrun {:.2} deg",
+        flight.max_contour_m * 1e3,
+        flight.rms_contour_m * 1e3,
+        flight.end_error_m * 1e3,
+        if flight.settled_at_s.is_some() {
+            " (settled)"
+        } else {
+            " (not settled)"
+        },
+        flight.swing_overrun_rad.to_degrees()
+    )?;
+    outln!(
+        "  make-up checks passing {:.2} s, port reliefs {:.2} s",
+        flight.makeup_s,
+        flight.port_relief_s
     )?;
     outln!(
         "  highest pressure:   {:.2} MPa ({:+.2} MPa from its relief setting)",

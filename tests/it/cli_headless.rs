@@ -1032,12 +1032,16 @@ fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
         assert!(v.get(k).is_some(), "{k} missing from {v}");
     }
     assert_eq!(v["feedback"], "pi");
+    // The deviation is the motion's; the rows run on past its end while the grapple settles.
     let dev = col("deviation_mm");
-    let max_dev = rows.iter().map(|r| r[dev]).fold(0.0, f64::max);
+    let motion_time = v["motion_time_s"].as_f64().unwrap();
+    let motion: Vec<&Vec<f64>> = rows.iter().filter(|r| r[col("t_s")] <= motion_time + 1e-6).collect();
+    let max_dev = motion.iter().map(|r| r[dev]).fold(0.0, f64::max);
     assert!((max_dev - v["max_deviation_mm"].as_f64().unwrap()).abs() < 1e-3);
-    let last = rows.last().unwrap();
-    assert!((last[col("t_s")] - v["motion_time_s"].as_f64().unwrap()).abs() < 1e-6);
+    let last = motion.last().unwrap();
+    assert!((last[col("t_s")] - motion_time).abs() < 1e-6);
     assert!((last[dev] - v["end_deviation_mm"].as_f64().unwrap()).abs() < 1e-3);
+    assert!(rows.last().unwrap()[col("t_s")] <= motion_time + 3.0 + 1e-6);
     let p_max = rows
         .iter()
         .map(|r| r[col("p1_mpa")].max(r[col("p2_mpa")]))
@@ -1072,6 +1076,112 @@ fn simulate_writes_the_promised_csv_columns_and_json_keys_that_agree() {
     assert!(!bad.status.success());
     let err = String::from_utf8(bad.stderr).unwrap();
     assert!(err.contains("--feedback") && err.contains("pd"), "{err}");
+}
+
+#[test]
+fn simulate_tracks_by_default_and_reports_the_contour_arrival_and_settling() {
+    let scratch = Scratch::new("cli");
+    let (csv, json) = (scratch.join("track.csv"), scratch.join("track.json"));
+    let out = bin()
+        .arg("simulate")
+        .arg(example1())
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = ok(&out);
+    assert!(stdout.contains("flown with feedback track"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["feedback"], "track");
+    for k in [
+        "max_contour_mm",
+        "rms_contour_mm",
+        "arrival_time_s",
+        "end_error_mm",
+        "swing_overrun_deg",
+        "makeup_samples",
+        "port_relief_samples",
+        "makeup_s",
+        "port_relief_s",
+    ] {
+        assert!(v.get(k).is_some(), "{k} missing from {v}");
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    // Today's columns first, in their order; the new ones after them.
+    assert_eq!(&header[..26], &hydroplan_cli_columns()[..]);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    assert!(col("contour_mm") >= 26);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let num = |k: &str| v[k].as_f64().unwrap();
+    // The contour in mm: the JSON's largest is the column's, and never above the distance to
+    // the planned point of the same instant where that instant is within the window around the
+    // reference's progress.
+    let max_contour = rows.iter().map(|r| r[col("contour_mm")]).fold(0.0, f64::max);
+    assert!((max_contour - num("max_contour_mm")).abs() < 1e-3);
+    let window = hydroplan_core::twin::metrics::CONTOUR_WINDOW_S;
+    for r in rows
+        .iter()
+        .filter(|r| r[col("t_s")].min(num("motion_time_s")) - r[col("progress_s")] <= window)
+    {
+        assert!(r[col("contour_mm")] <= r[col("deviation_mm")] + 1e-3, "{r:?}");
+    }
+    // The end error in mm: once settled, the flight ends, and its last row's distance to the
+    // last knot (the planned position held there) is the end error.
+    let last = rows.last().unwrap();
+    let gap = ((last[col("x_m")] - last[col("planned_x_m")]).powi(2)
+        + (last[col("y_m")] - last[col("planned_y_m")]).powi(2)
+        + (last[col("z_m")] - last[col("planned_z_m")]).powi(2))
+    .sqrt();
+    if v["settled_at_s"].is_number() {
+        assert!((gap * 1e3 - num("end_error_mm")).abs() < 1e-2, "{gap} m against {v}");
+        assert!((last[col("t_s")] - num("settled_at_s")).abs() < 1e-6);
+    }
+    // Arrival in s: a time of the flight, past most of the motion, or null.
+    if let Some(t) = v["arrival_time_s"].as_f64() {
+        assert!(t > 0.5 * num("motion_time_s") && t <= last[col("t_s")] + 1e-9, "{v}");
+    }
+    assert!(num("swing_overrun_deg") >= 0.0);
+    assert!(num("makeup_s") >= 0.0 && num("makeup_s") <= last[col("t_s")] + 1e-9);
+    assert!(num("port_relief_s") >= 0.0 && num("port_relief_s") <= last[col("t_s")] + 1e-9);
+    assert!(v["makeup_samples"].as_u64().unwrap() <= rows.len() as u64);
+}
+
+/// Today's first 26 CSV columns of `simulate`, as the contract names them.
+fn hydroplan_cli_columns() -> [&'static str; 26] {
+    [
+        "t_s",
+        "swing_deg",
+        "boom_deg",
+        "stick_deg",
+        "x_m",
+        "y_m",
+        "z_m",
+        "deviation_mm",
+        "p1_mpa",
+        "p2_mpa",
+        "q_pump_lpm",
+        "relief_lpm",
+        "planned_x_m",
+        "planned_y_m",
+        "planned_z_m",
+        "pump_power_kw",
+        "max_pressure_mpa",
+        "swing_spool",
+        "boom_spool",
+        "stick_spool",
+        "swing_a_mpa",
+        "swing_b_mpa",
+        "boom_cap_mpa",
+        "boom_rod_mpa",
+        "stick_cap_mpa",
+        "stick_rod_mpa",
+    ]
 }
 
 /// A scripted teleop run flown headless by `replay` and stored under its trainee: a swing-only

@@ -1,5 +1,5 @@
-//! Dynamic twin speed: Example 1's default plan (about 7 s of motion at 0 kg) flown open-loop and
-//! with the PI correction, one thread, release; the goal is ≤ 1 s each. Each flight prints its
+//! Dynamic twin speed: Example 1's default plan (about 7 s of motion at 0 kg) flown open-loop, with
+//! the PI correction and with the tracking controller, one thread, release; the goal is ≤ 1 s each. Each flight prints its
 //! solver steps and the deviation it found.
 // criterion's macros generate the entry points, without docs.
 #![allow(missing_docs)]
@@ -18,7 +18,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(20))
         .warm_up_time(Duration::from_secs(1));
-    for feedback in [Feedback::None, Feedback::Pi] {
+    for feedback in [Feedback::None, Feedback::Pi, Feedback::Track] {
         g.bench_function(format!("example1_{}", feedback.name()), |b| {
             b.iter(|| {
                 let f = fly(&m, &planned, feedback).unwrap();

@@ -40,6 +40,11 @@ pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
                     "PI on the angles",
                     "plus a PI correction of each spool on its joint's angle",
                 ),
+                (
+                    Feedback::Track,
+                    "tracking",
+                    "the open-loop voltages as feedforward of a tracking controller on the joints' angles, velocities and pressures",
+                ),
             ] {
                 if ui
                     .selectable_label(sim.feedback == f, name)

@@ -187,3 +187,82 @@ fn with_cross_overs_the_twin_flies_the_plan_and_keeps_its_energy_account() {
     assert!(first.chambers[2].max(first.chambers[3]) > m.hydraulics.p_tank);
     assert!(f.max_over_relief_pa <= m.hydraulics.dynamics.relief_override);
 }
+
+/// Example 1's default plan at `payload_kg`, as the CLI plans it.
+fn example1_plan(m: &Machine, payload_kg: f64) -> Plan {
+    let p = Preset::open("example1_pick_and_place", None).unwrap();
+    crate::plan(m, &PlanRequest::new(p.knots, payload_kg), &crate::Progress::none()).unwrap()
+}
+
+#[test]
+fn track_with_the_measurement_delay_settles_without_a_limit_cycle() {
+    // The hydraulics file's 10 ms delay, and twice it: the loop keeps its margin.
+    let base = Machine::bundled().unwrap();
+    let plan = short_plan(&base, 1.5, 1000.0);
+    for scale in [1.0, 2.0] {
+        let mut m = base.clone();
+        m.hydraulics.tracking.measurement_delay_s *= scale;
+        let f = fly(&m, &plan, Feedback::Track).unwrap();
+        let settled = f.settled_at_s;
+        eprintln!(
+            "delay x{scale}: settled at {settled:?} s, end error {:.1} mm",
+            f.end_error_m * 1e3
+        );
+        assert!(settled.is_some(), "never settled");
+        if scale > 1.0 {
+            // Twice the delay: it still settles (the loop keeps a margin); its spools may still
+            // be creeping as the flight ends at the settling instant.
+            continue;
+        }
+        // No limit cycle: after settling no spool swings across its dead band: the spread of
+        // each spool over the flight's last 0.3 s stays inside the band's width.
+        let band = super::track::dead_bands(&m.hydraulics);
+        let end = f.samples[f.samples.len() - 1].t;
+        let tail: Vec<_> = f.samples.iter().filter(|s| s.t >= end - 0.3).collect();
+        for j in 0..3 {
+            let (lo, hi) = tail.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                (a.min(s.spools[j]), b.max(s.spools[j]))
+            });
+            assert!(hi - lo < band[j], "spool {j} swings {lo}..{hi}");
+        }
+        // And the speed decays: slower over the last 0.3 s than anywhere in the motion.
+        let fastest = f.samples.iter().fold(0.0_f64, |m, s| m.max(s.speed_m_s));
+        assert!(tail.iter().all(|s| s.speed_m_s < 0.1 * fastest));
+    }
+}
+
+#[test]
+fn track_follows_example1_closer_than_pi_and_open_loop() {
+    let m = Machine::bundled().unwrap();
+    let plan = example1_plan(&m, 0.0);
+    let fly_with = |f: Feedback| fly(&m, &plan, f).unwrap();
+    let (none, pi, track) = (
+        fly_with(Feedback::None),
+        fly_with(Feedback::Pi),
+        fly_with(Feedback::Track),
+    );
+    for f in [&none, &pi, &track] {
+        eprintln!(
+            "{}: max contour {:.1} mm, end error {:.1} mm, arrival {:?}",
+            f.feedback.name(),
+            f.max_contour_m * 1e3,
+            f.end_error_m * 1e3,
+            f.arrival_time_s
+        );
+    }
+    for other in [&none, &pi] {
+        assert!(track.max_contour_m < other.max_contour_m);
+        assert!(track.rms_contour_m < other.rms_contour_m);
+        assert!(track.end_error_m < other.end_error_m);
+    }
+    assert!(track.arrival_time_s.is_some());
+    // Its energy account still balances with the controller's states in the solve.
+    let e = track.energy;
+    assert!(e.residual_j().abs() <= 1e-4 * e.pump_work_j, "{e:?}");
+}
+
+#[test]
+fn the_default_feedback_is_the_tracking_controller() {
+    assert_eq!(Feedback::default(), Feedback::Track);
+    assert_eq!(Feedback::Track.name(), "track");
+}
