@@ -6,8 +6,8 @@
 //! its solve), [`circuit`] (the two lines at the planner's demand: operating point, margins,
 //! k factors), [`crossover`] (the cross-over valves of Sec. 2.1, ours when
 //! [`Crossover::enabled`], in that solve), [`forward`] (the flows given spool displacements,
-//! for teleoperation), [`braking`] (an overrunning load held by the outlet, ours) and [`dynamic`] (the file's `[dynamics]` and `[feedback]`, which only the
-//! dynamic twin reads).
+//! for teleoperation), [`braking`] (an overrunning load held by the outlet, ours) and [`dynamic`] (the file's `[dynamics]`, `[feedback]` and `[tracking]`,
+//! which only the dynamic twin reads).
 
 pub mod braking;
 pub mod circuit;
@@ -20,7 +20,7 @@ pub mod valve;
 pub use braking::{Braking, MakeUp};
 pub use circuit::{Margin, OperatingPoint, scaling_factors};
 pub use crossover::{Crossover, CrossoverState, scaling_factors_crossover};
-pub use dynamic::{DynamicParams, FeedbackGains};
+pub use dynamic::{DynamicParams, FeedbackGains, TrackingGains};
 pub use forward::ForwardState;
 pub use tables::{PumpCurve, Table};
 pub use valve::{Valve, ValveInput, ValveState};
@@ -55,6 +55,8 @@ pub struct Hydraulics {
     pub dynamics: DynamicParams,
     /// The twin's PI gains on the joint angles (`[feedback]`).
     pub feedback: FeedbackGains,
+    /// The twin's tracking controller's gains (`[tracking]`).
+    pub tracking: TrackingGains,
     /// How an overrunning load is braked ([`Braking::Ports`] unless overridden at run time).
     pub braking: Braking,
     /// The make-up check valves that feed a braking actuator's inlet.

@@ -511,9 +511,7 @@ impl Valve {
         };
         // g rises with P_in (the outlet passes more, the make-up must feed more): ≥ 0 at tank.
         let floor = makeup.p_vapour.max(unit.p_load + unit.area_ratio * p_tank);
-        let p_in =
-            crate::numeric::brent(floor, p_tank, g, 1e-6, 0.0).unwrap_or(if g(floor) > 0.0 { floor } else { p_tank });
-        at(p_in)
+        at(super::braking::solve_inlet(floor, p_tank, g))
     }
 
     /// [`Valve::inflow_split`]'s actuator inflow.
