@@ -24,6 +24,9 @@ pub struct DynamicParams {
     pub makeup_area: f64,
     /// Pressure drop below which an orifice's flow is laminar, and a check valve's opening width (Pa).
     pub laminar_below: f64,
+    /// Swing speed below which the swing drive's mechanical loss fades out (rad/s): keeps the
+    /// twin's drive torque smooth through rest.
+    pub swing_loss_fade: f64,
     /// Viscous damping d of eq. (2.15): swing at the cab (N m s/rad), boom and stick cylinders (N s/m).
     pub damping: [f64; 3],
 }

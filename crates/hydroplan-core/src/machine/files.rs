@@ -52,6 +52,7 @@ struct DynamicsFile {
     damping_boom_kn_s_m: f64,
     damping_stick_kn_s_m: f64,
     damping_swing_knm_s_rad: f64,
+    swing_loss_fade_deg_s: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -463,6 +464,7 @@ fn dynamics_from_file(d: &DynamicsFile) -> Result<DynamicParams, String> {
         relief_full_flow: positive("relief_full_flow_lpm", d.relief_full_flow_lpm)? / 60_000.0,
         makeup_area: positive("makeup_area_mm2", d.makeup_area_mm2)? * 1e-6,
         laminar_below: mpa(positive("laminar_below_mpa", d.laminar_below_mpa)?),
+        swing_loss_fade: positive("swing_loss_fade_deg_s", d.swing_loss_fade_deg_s)?.to_radians(),
         damping: [
             at_least_zero("damping_swing_knm_s_rad", d.damping_swing_knm_s_rad)? * 1e3,
             at_least_zero("damping_boom_kn_s_m", d.damping_boom_kn_s_m)? * 1e3,

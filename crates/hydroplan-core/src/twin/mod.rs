@@ -52,7 +52,8 @@ pub enum EnergyTerm {
     MakeUp = 4,
     /// Work against the tank (return line) pressure, ∫ P_e Q_return dt.
     ReturnLine = 5,
-    /// Heat in the actuators' viscous damping, ∫ d Ẋ² dt (eq. 2.15).
+    /// Heat in the actuators' viscous damping, ∫ d Ẋ² dt (eq. 2.15), and in the swing drive's
+    /// mechanical losses, ∫ (n D_m ΔP − T_drive) ω dt.
     Damping = 6,
 }
 
@@ -71,7 +72,7 @@ pub struct EnergyBudget {
     pub make_up_j: f64,
     /// Work against the return line's pressure.
     pub return_line_j: f64,
-    /// Heat in the viscous damping.
+    /// Heat in the viscous damping and the swing drive's mechanical losses.
     pub damping_j: f64,
     /// Change of the oil's compression energy Σ C p² / 2.
     pub oil_stored_j: f64,

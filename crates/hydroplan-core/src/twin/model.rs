@@ -290,14 +290,17 @@ impl Model<'_> {
             inflow[CHAMBER + 2 + 2 * c] -= cy.area_cap * x_dot[c + 1];
             inflow[CHAMBER + 3 + 2 * c] += cy.area_rod * x_dot[c + 1];
         }
-        let mut torque = [nd * (p[CHAMBER] - p[CHAMBER + 1]) - d.damping[0] * omega[0], 0.0, 0.0];
+        let swing_hydraulic = nd * (p[CHAMBER] - p[CHAMBER + 1]);
+        let swing_drive = swing_drive_torque(h, swing_hydraulic, omega[0]);
+        let mut torque = [swing_drive - d.damping[0] * omega[0], 0.0, 0.0];
         for (c, cy) in cyl.iter().enumerate() {
             let force = p[CHAMBER + 2 + 2 * c] * cy.area_cap
                 - p[CHAMBER + 3 + 2 * c] * cy.area_rod
                 - d.damping[c + 1] * x_dot[c + 1];
             torque[c + 1] = jac[c + 1] * force; // eq. (2.3)
         }
-        heat[super::EnergyTerm::Damping as usize] = (0..3).map(|j| d.damping[j] * x_dot[j] * x_dot[j]).sum();
+        heat[super::EnergyTerm::Damping as usize] = (0..3).map(|j| d.damping[j] * x_dot[j] * x_dot[j]).sum::<f64>()
+            + (swing_hydraulic - swing_drive) * omega[0];
 
         // Pressures, eq. (2.11): P' = (Q − X' A) / C; the passages past the boom and stick valves
         // only exist with the cross-overs.
@@ -367,6 +370,16 @@ pub(super) fn relief_settings(h: &Hydraulics) -> [f64; ix::PRESSURES] {
         i if i == CHAMBER || i == CHAMBER + 1 => h.swing.relief,
         _ => h.main_relief,
     })
+}
+
+/// The torque the swing drive puts on the cab from the motor's hydraulic torque n D_m ΔP at
+/// swing speed ω: η n D_m ΔP driving, n D_m ΔP / η braking (the steady-state model's
+/// [`SwingMotor::pressure_rise`](crate::actuator::SwingMotor::pressure_rise)), blended as
+/// η^s with s = tanh(ω / ω_f) sign(ΔP) so that the torque stays smooth through rest (ω_f, the
+/// file's `swing_loss_fade_deg_s`); the difference is the drive's mechanical loss.
+pub(super) fn swing_drive_torque(h: &Hydraulics, hydraulic: f64, omega: f64) -> f64 {
+    let s = (omega / h.dynamics.swing_loss_fade).tanh() * hydraulic.signum();
+    hydraulic * h.swing.mechanical_efficiency.powf(s)
 }
 
 /// The stand-by drop of an open centre passing `q` through area `a`: the inverse of
