@@ -91,7 +91,36 @@ pub(super) struct PlanArgs {
     #[arg(long, value_name = "none|machine|DEG_S3", allow_hyphen_values = true)]
     jerk_limit: Option<String>,
     #[command(flatten)]
+    pub(super) reserve: ReserveArg,
+    #[command(flatten)]
     common: Common,
+}
+
+/// `--reserve`: the share of the pump flow and of each relief's setting a plan leaves to the
+/// tracking feedback.
+#[derive(Debug, Args, Clone, Copy, Default)]
+pub(super) struct ReserveArg {
+    /// Fraction held back for the feedback, 0 ≤ f < 0.5: plans use (1 − f) of the pump flow and
+    /// of each relief's setting above tank pressure (default: the planner's).
+    #[arg(long, value_name = "FRACTION", value_parser = parse_reserve, allow_hyphen_values = true)]
+    pub(super) reserve: Option<f64>,
+}
+
+impl ReserveArg {
+    /// The reserve the flag gives, or the planner's default.
+    pub(super) fn or_default(self) -> f64 {
+        self.reserve.unwrap_or(hydroplan_core::DEFAULT_RESERVE)
+    }
+}
+
+/// Parses one reserve fraction, 0 ≤ f < 0.5.
+pub(super) fn parse_reserve(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(f) if (0.0..0.5).contains(&f) => Ok(f),
+        _ => Err(format!(
+            "--reserve needs a fraction of at least 0 and below 0.5 (0.1 holds back a tenth), got {text:?}"
+        )),
+    }
 }
 
 /// `--timing` values.
@@ -157,6 +186,7 @@ fn plan_options(a: &PlanArgs) -> Result<PlanOptions> {
         },
         box_limits: a.box_limits.as_deref().map(parse_box_limits).transpose()?,
         grid: a.grid.unwrap_or(base.grid),
+        reserve: a.reserve.or_default(),
         jerk_limit: a
             .jerk_limit
             .as_deref()

@@ -8,9 +8,9 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use hydroplan_core::energy::plan_energy;
-use hydroplan_core::{Knots, PlanRequest, RouteEvent, RouteProgress, RouteRequest, export, route};
+use hydroplan_core::{Knots, PlanOptions, PlanRequest, RouteEvent, RouteProgress, RouteRequest, export, route};
 
-use super::plan_flags::{Common, Files, load, options};
+use super::plan_flags::{Common, Files, ReserveArg, load, options};
 
 /// `route` arguments.
 #[derive(Debug, Args)]
@@ -53,6 +53,8 @@ pub(super) struct RouteArgs {
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     #[command(flatten)]
+    reserve: ReserveArg,
+    #[command(flatten)]
     common: Common,
 }
 
@@ -77,7 +79,10 @@ pub(super) fn route_cmd(files: &Files, a: &RouteArgs) -> Result<()> {
         time_budget_s: a.time_budget,
         ..RouteRequest::new(
             PlanRequest {
-                options: options(&a.common),
+                options: PlanOptions {
+                    reserve: a.reserve.or_default(),
+                    ..options(&a.common)
+                },
                 scene: preset.scene.clone(),
                 ..PlanRequest::new(knots, payload)
             },

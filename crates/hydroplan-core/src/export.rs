@@ -152,6 +152,7 @@ pub fn to_json(plan: &Plan) -> Value {
         })).collect::<Vec<_>>(),
         "lambda_method": plan.lambda_method.name(),
         "braking": plan.options.braking.name(),
+        "reserve": plan.options.reserve,
         "timing": plan.timing.name(),
         "search": plan.search.name(),
         "constant_scaling_time_s": plan.constant_scaling_time_s,

@@ -73,8 +73,8 @@ pub use kinematics::{JOINT_NAMES, Joints};
 pub use machine::{Machine, MachineSources};
 pub use path::Knots;
 pub use planner::{
-    Intervals, JerkLimit, KnotStudyRow, LambdaMethod, Plan, PlanOptions, PlanRequest, Progress, ProgressEvent, Sample,
-    Search, Timing, evaluate, evaluate_state, plan, resample_knots, study_knots, validate,
+    DEFAULT_RESERVE, Intervals, JerkLimit, KnotStudyRow, LambdaMethod, Plan, PlanOptions, PlanRequest, Progress,
+    ProgressEvent, Sample, Search, Timing, evaluate, evaluate_state, plan, resample_knots, study_knots, validate,
 };
 pub use preset::Preset;
 pub use route::{Route, RouteEvent, RouteProgress, RouteRequest, route};

@@ -246,7 +246,7 @@ impl Hydraulics {
     /// inlet to the make-up's reach ([`super::MakeUp::ratio`]): the braking bound. With
     /// [`Braking::Free`], the thesis's reading, every line to the main relief.
     pub fn relief_ratio(&self, v: &[ValveState; 3]) -> f64 {
-        let pumps = v[1].p_supply.max(v[0].p_supply).max(v[2].p_supply) / self.main_relief;
+        let pumps = v[1].p_supply.max(v[0].p_supply).max(v[2].p_supply) / self.usable(self.main_relief);
         let [swing_relief, boom_relief, stick_relief] = self.reliefs();
         let lines = (v[1].p_in.max(v[1].p_out) / boom_relief)
             .max(v[2].p_in.max(v[2].p_out) / stick_relief)
@@ -319,7 +319,7 @@ impl Hydraulics {
             let stick = self.valves[2].solve_bound(&d[2], q_stick_valve, pt, k, pt, spools[2])?;
             // The swing valve's supply rises with its downstream pressure: bound it at the stick's bound.
             let swing = self.valves[0].solve_bound(&d[0], q, stick.p_supply, k, pt, spools[0])?;
-            let flow = q / self.pump.flow(boom.p_supply + swing.p_supply) - 1.0;
+            let flow = q / self.usable_flow(boom.p_supply + swing.p_supply) - 1.0;
             Some(flow.max(self.relief_ratio(&[swing, boom, stick]) - 1.0))
         };
         bound().filter(|m| !m.is_nan()).unwrap_or(f64::INFINITY)
@@ -357,12 +357,12 @@ impl Hydraulics {
         let stick = supply(&d[2], pt);
         let (p1, p2) = (supply(&d[1], pt), supply(&d[0], stick));
         let [swing_relief, boom_relief, stick_relief] = self.reliefs();
-        let relief = (p1.max(p2).max(stick) / self.main_relief)
+        let relief = (p1.max(p2).max(stick) / self.usable(self.main_relief))
             .max(line(&d[1]) / boom_relief)
             .max(line(&d[2]) / stick_relief)
             .max(line(&d[0]) / swing_relief)
             - 1.0;
-        let flow = Self::flow_needed_thesis(d) / self.pump.flow(p1 + p2) - 1.0;
+        let flow = Self::flow_needed_thesis(d) / self.usable_flow(p1 + p2) - 1.0;
         let floor = flow.max(relief);
         if floor.is_nan() { f64::NEG_INFINITY } else { floor }
     }
@@ -509,7 +509,7 @@ impl Hydraulics {
     /// The margin of [`Hydraulics::solve_margin`] in one mode, from the circuit already solved
     /// at the mode's needed flow.
     fn margin_of(&self, d: &CircuitDemand, mode: Mode, c: &Lines) -> f64 {
-        let flow = Self::need(d, mode) / self.pump.flow(c.sum) - 1.0;
+        let flow = Self::need(d, mode) / self.usable_flow(c.sum) - 1.0;
         flow.max(self.relief_ratio(&c.valves) - 1.0)
     }
 

@@ -61,6 +61,9 @@ pub struct Hydraulics {
     pub braking: Braking,
     /// The make-up check valves that feed a braking actuator's inlet.
     pub makeup: MakeUp,
+    /// The reserve r held back for the feedback (0 ≤ r < 0.5, ours): plans may use (1 − r) of
+    /// the pump flow and of each relief's setting above tank pressure.
+    pub reserve: f64,
 }
 
 /// What the three actuators ask at one instant (index 0 swing, 1 boom, 2 stick).
@@ -88,6 +91,27 @@ impl Hydraulics {
         Self {
             braking,
             ..self.clone()
+        }
+    }
+
+    /// A relief `setting` (Pa) less the reserve: P_tank + (1 − r) (setting − P_tank), the
+    /// setting itself without a reserve.
+    #[inline]
+    pub fn usable(&self, setting: f64) -> f64 {
+        if self.reserve == 0.0 {
+            setting
+        } else {
+            self.p_tank + (1.0 - self.reserve) * (setting - self.p_tank)
+        }
+    }
+
+    /// The pump flow plans may use at pressure sum `p_sum` (m³/s): (1 − r) f(P1 + P2) (3.23).
+    #[inline]
+    pub fn usable_flow(&self, p_sum: f64) -> f64 {
+        if self.reserve == 0.0 {
+            self.pump.flow(p_sum)
+        } else {
+            (1.0 - self.reserve) * self.pump.flow(p_sum)
         }
     }
 
@@ -137,11 +161,14 @@ impl Hydraulics {
     /// Relief settings of the swing, boom and stick actuator lines (Pa): the swing circuit's,
     /// then the cylinders' port reliefs; with [`Braking::Free`] the thesis's main relief on
     /// the cylinder lines.
+    ///
+    /// Each less the reserve ([`Hydraulics::usable`]).
     pub fn reliefs(&self) -> [f64; 3] {
         match self.braking {
             Braking::Ports => [self.swing.relief, self.boom.port_relief, self.stick.port_relief],
             Braking::Free => [self.swing.relief, self.main_relief, self.main_relief],
         }
+        .map(|r| self.usable(r))
     }
 
     /// Whether the load can be held still: the first actuator (0 swing, 1 boom, 2 stick) whose

@@ -418,6 +418,7 @@ pub(super) fn hydraulics_from_file(f: &HydraulicsFile) -> Result<Hydraulics, Str
         feedback: feedback_from_file(&f.feedback)?,
         tracking: tracking_from_file(&f.tracking)?,
         braking: crate::hydraulics::Braking::Ports,
+        reserve: 0.0,
         makeup: crate::hydraulics::MakeUp {
             area: positive("dynamics.makeup_area_mm2", f.dynamics.makeup_area_mm2)? * 1e-6,
             p_vapour: {

@@ -302,14 +302,16 @@ impl Machine {
     }
 
     /// This machine as a plan's options ask: [`Machine::for_crossover`], then overrunning loads
-    /// braked as `options.braking` says ([`crate::hydraulics::Braking`]).
+    /// braked as `options.braking` says ([`crate::hydraulics::Braking`]) and `options.reserve`
+    /// held back ([`crate::hydraulics::Hydraulics::reserve`]).
     pub fn for_options(&self, options: &crate::planner::PlanOptions) -> std::borrow::Cow<'_, Machine> {
         let m = self.for_crossover(options.crossover);
-        if m.hydraulics.braking == options.braking {
+        if m.hydraulics.braking == options.braking && m.hydraulics.reserve == options.reserve {
             return m;
         }
         let mut owned = m.into_owned();
         owned.hydraulics.braking = options.braking;
+        owned.hydraulics.reserve = options.reserve;
         std::borrow::Cow::Owned(owned)
     }
 

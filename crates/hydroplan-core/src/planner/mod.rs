@@ -39,8 +39,8 @@ pub use plan::{
     HistoryPoint, Plan, RunSummary, Sample, evaluate, evaluate_state, input_voltages, sample_at, valve_voltages,
 };
 pub use request::{
-    Intervals, JerkLimit, LambdaMethod, PlanOptions, PlanRequest, Progress, ProgressEvent, Search, Timing, ValidPath,
-    validate,
+    DEFAULT_RESERVE, Intervals, JerkLimit, LambdaMethod, PlanOptions, PlanRequest, Progress, ProgressEvent, Search,
+    Timing, ValidPath, validate,
 };
 pub use search::{EXTRA_RESTARTS, RESTART_GAIN, v_max, v0_lower_bound};
 pub use studies::{

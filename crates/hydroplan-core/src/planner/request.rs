@@ -136,6 +136,10 @@ pub struct PlanOptions {
     /// (the thesis's reading).
     #[serde(default)]
     pub braking: crate::hydraulics::Braking,
+    /// The reserve r held back for the tracking feedback (0 ≤ r < 0.5): (1 − r) of the pump flow
+    /// and of each relief's setting above tank pressure ([`DEFAULT_RESERVE`] unless set).
+    #[serde(default = "default_reserve")]
+    pub reserve: f64,
     /// Least distance every arm part must keep from the obstacles, the ground and the machine's
     /// undercarriage along the whole motion (m, `collision/`).
     #[serde(default = "default_clearance_margin_m")]
@@ -171,9 +175,19 @@ impl Default for PlanOptions {
             min_tip_margin: default_min_tip_margin(),
             crossover: None,
             braking: crate::hydraulics::Braking::Ports,
+            reserve: DEFAULT_RESERVE,
             clearance_margin_m: default_clearance_margin_m(),
         }
     }
+}
+
+/// The reserve plans hold back for the tracking feedback unless a request sets one: the least
+/// that lets the bundled cases be flown within the figures docs/method.md names.
+pub const DEFAULT_RESERVE: f64 = 0.0;
+
+/// [`DEFAULT_RESERVE`], for a request saved before the reserve existed.
+fn default_reserve() -> f64 {
+    DEFAULT_RESERVE
 }
 
 /// Where the intervals h_i of the planned spline come from (Sec. 3.3).
@@ -368,6 +382,13 @@ pub fn validate(machine: &Machine, req: &PlanRequest) -> Result<ValidPath> {
             name: "samples_per_segment",
             value: o.samples_per_segment as f64,
             reason: "must be at least 2",
+        });
+    }
+    if !(o.reserve >= 0.0 && o.reserve < 0.5) {
+        return Err(Error::BadOption {
+            name: "reserve",
+            value: o.reserve,
+            reason: "give a fraction of at least 0 and below 0.5",
         });
     }
     if o.crossover == Some(true) && machine.hydraulics.crossover.is_none() {

@@ -149,7 +149,7 @@ impl Limits<'_> {
                 let d1 = hyd.demands_with_jacobians(p.jacobians, &p.state.vel, &[0.0; 3]);
                 let q = Hydraulics::flow_needed_thesis(&d1);
                 if q > 0.0 {
-                    (hyd.pump.max_flow() / q).powi(2).min(X_CAP)
+                    ((1.0 - hyd.reserve) * hyd.pump.max_flow() / q).powi(2).min(X_CAP)
                 } else {
                     X_CAP
                 }
