@@ -2,6 +2,7 @@
 //! our time–fuel study in [`energy`].
 
 mod energy;
+mod reserve;
 
 use std::path::{Path, PathBuf};
 
@@ -33,6 +34,9 @@ pub(super) enum Study {
     /// uniformly and with the least-pump-energy timing of the same path (every `plan` flag;
     /// --json and --csv write the study).
     Energy(energy::EnergyStudyArgs),
+    /// Ours: the price of flying: the preset planned with each reserve held back for the
+    /// feedback (--reserve 0,0.05,0.1,0.2), each plan flown with the tracking controller.
+    Reserve(reserve::ReserveStudyArgs),
 }
 
 /// Runs a `study` subcommand.
@@ -44,6 +48,7 @@ pub(super) fn run_study(files: &Files, s: Study) -> Result<()> {
         Study::Actuator(a) => study_actuator(files, &a),
         Study::Crossover(a) => study_crossover(files, &a),
         Study::Energy(a) => energy::study_energy_cmd(files, &a),
+        Study::Reserve(a) => reserve::study_reserve_cmd(files, &a),
     }
 }
 

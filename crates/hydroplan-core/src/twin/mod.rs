@@ -28,11 +28,13 @@ mod flight;
 pub mod metrics;
 mod model;
 pub mod orifice;
+mod reserve;
 #[cfg(test)]
 mod tests;
 mod track;
 
 pub use flight::{Feedback, Flight, FlightSample, fly};
+pub use reserve::{ReserveRow, study_reserve};
 
 /// Number of [`EnergyTerm`]s.
 pub const ENERGY_TERMS: usize = 7;

@@ -363,11 +363,13 @@ impl Model<'_> {
 }
 
 /// The relief setting that bounds each pressure node (Pa): the main relief on the pump lines and
-/// the passages they feed, the swing's on its ports, the main relief on the cylinders' (a relief
-/// valve sits on the pump lines and on every port).
+/// the passages they feed, the swing's on its ports, each cylinder's port relief on its ports (a
+/// relief valve sits on the pump lines and on every port).
 pub(super) fn relief_settings(h: &Hydraulics) -> [f64; ix::PRESSURES] {
     std::array::from_fn(|i| match i {
         i if i == CHAMBER || i == CHAMBER + 1 => h.swing.relief,
+        i if i == CHAMBER + 2 || i == CHAMBER + 3 => h.boom.port_relief,
+        i if i == CHAMBER + 4 || i == CHAMBER + 5 => h.stick.port_relief,
         _ => h.main_relief,
     })
 }
