@@ -42,7 +42,7 @@ pub enum SimulationStatus {
 }
 
 /// The dynamic twin's state in the app.
-#[derive(Resource, Default)]
+#[derive(Resource)]
 pub struct Simulation {
     /// Whether every plan shown is flown.
     pub enabled: bool,
@@ -57,6 +57,21 @@ pub struct Simulation {
     /// The plan flown (or being flown), with its feedback.
     flown: Option<(Arc<Plan>, Feedback)>,
     task: Option<Job<Result<Flight, Error>>>,
+}
+
+impl Default for Simulation {
+    /// On: every plan shown is flown, with the tracking controller.
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            feedback: Feedback::default(),
+            status: SimulationStatus::default(),
+            plan_energy: None,
+            energy_of: None,
+            flown: None,
+            task: None,
+        }
+    }
 }
 
 impl Simulation {

@@ -62,7 +62,8 @@ pub enum Error {
     },
     /// Holding the payload somewhere on the path needs more than the relief pressure.
     #[error(
-        "payload too heavy: near knot {knot} the {actuator} would need {pressure_mpa:.1} MPa just to hold it, above the {relief_mpa:.1} MPa relief; lighten the payload or bring the path closer"
+        "payload too heavy: near knot {knot} the {actuator} would need {pressure_mpa:.1} MPa just to hold it, above the {relief_mpa:.1} MPa {}; lighten the payload or bring the path closer",
+        if *reserve > 0.0 { format!("its relief leaves with {:.0} % held back for the feedback (try a smaller --reserve)", reserve * 100.0) } else { "relief".to_string() }
     )]
     PayloadTooHeavy {
         /// Index of the knot nearest where it happens (from 0).
@@ -71,8 +72,10 @@ pub enum Error {
         actuator: &'static str,
         /// Holding pressure needed (MPa).
         pressure_mpa: f64,
-        /// The actuator's relief pressure (MPa).
+        /// The actuator's relief pressure, less the reserve (MPa).
         relief_mpa: f64,
+        /// The reserve held back for the feedback (fraction; 0 for none).
+        reserve: f64,
     },
     /// Even held still, the payload leaves the machine a tip-over margin below the minimum
     /// (`stability.rs`: 1 fully stable, 0 on a tipping line, negative tips).

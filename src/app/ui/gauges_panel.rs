@@ -1,4 +1,5 @@
-//! The gauges panel: pump flows against demand, pressures, the pump curve, k1/k2/k, spools, what-if.
+//! The gauges panel: pump flows against demand, pressures, braking at the outlets, the pump
+//! curve, k1/k2/k, spools, what-if.
 
 use bevy_egui::egui::{self, Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints, Points};
@@ -51,6 +52,7 @@ pub(super) fn gauges_panel(ui: &mut egui::Ui, view: &View, out: &mut Out, state:
     );
     crossover_ui(ui, &view.machine, h);
     pressures_ui(ui, g);
+    braking_ui(ui, &view.machine.hydraulics, &g.sample);
     tip_margin_ui(ui, g.sample.tip_margin, view.planner.options.min_tip_margin);
     clearance_ui(ui, g.sample.clearance_m, view.planner.options.clearance_margin_m);
     pump_curve_ui(ui, &view.machine.hydraulics.pump.table.points().collect::<Vec<_>>(), g);
@@ -145,6 +147,38 @@ pub(super) fn pressures_ui(ui: &mut egui::Ui, g: &GaugeReading) {
         ))
         .monospace(),
     );
+}
+
+/// Each actuator's outlet pressure against its port relief (what brakes an overrunning load),
+/// and the oil the make-up valves feed from tank where the outlet holds the load back.
+pub(super) fn braking_ui(ui: &mut egui::Ui, hyd: &hydroplan_core::hydraulics::Hydraulics, s: &Sample) {
+    ui.label(RichText::new("Outlet pressure (braking) against the port relief").strong())
+        .on_hover_text(
+            "Where a load runs ahead of the oil (a swing slowing down, a stick swinging down), \
+             the valve's outlet holds it back: this is that pressure, limited by each port's \
+             relief valve",
+        );
+    let reliefs = [hyd.swing.relief, hyd.boom.port_relief, hyd.stick.port_relief];
+    for (j, v) in s.hydraulics.valves.iter().enumerate() {
+        let share = (v.p_out / reliefs[j]).clamp(0.0, 1.0);
+        ui.horizontal(|ui| {
+            ui.label(
+                RichText::new(format!("{:<5}", JOINTS[j]))
+                    .monospace()
+                    .color(joint_color(j)),
+            );
+            ui.add(
+                egui::ProgressBar::new(share as f32)
+                    .fill(if share > 0.95 { BAD } else { joint_color(j) })
+                    .text(format!("{:.1} of {:.1} MPa", mpa(v.p_out), mpa(reliefs[j])))
+                    .desired_width(220.0),
+            );
+        });
+    }
+    let makeup: f64 = s.hydraulics.valves.iter().map(|v| v.q_makeup).sum();
+    if makeup > 0.0 {
+        ui.label(format!("make-up valves feed {:.0} L/min from tank", lpm(makeup)));
+    }
 }
 
 /// The pump limit curve Q = f(P1 + P2) and where the motion is on it now (Fig. 3.3).

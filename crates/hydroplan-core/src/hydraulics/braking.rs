@@ -246,10 +246,13 @@ impl Valve {
         braking: Braking,
         makeup: &MakeUp,
     ) -> ValveState {
-        if braking == Braking::Ports && d.moving && d.q_in > 0.0 && q_supply <= d.q_in * (1.0 + 1e-12) {
-            if let Some(st) = self.braking_state(d, q_supply, p_down, k, p_tank, makeup) {
-                return st;
-            }
+        if braking == Braking::Ports
+            && d.moving
+            && d.q_in > 0.0
+            && q_supply <= d.q_in * (1.0 + 1e-12)
+            && let Some(st) = self.braking_state(d, q_supply, p_down, k, p_tank, makeup)
+        {
+            return st;
         }
         let fb = self.solve_near(d, q_supply, p_down, k, p_tank, guess);
         if braking == Braking::Free || !self.overruns_at(d, fb.spool, k, p_tank) {

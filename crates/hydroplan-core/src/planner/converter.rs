@@ -250,6 +250,7 @@ pub(super) fn reject_error(r: Reject, conv: &Converter, h: &[f64]) -> Error {
             actuator: ACTUATORS[a],
             pressure_mpa: p / 1e6,
             relief_mpa: relief / 1e6,
+            reserve: conv.machine.hydraulics.reserve,
         },
         Reject::Tip(s, margin, min_margin) => Error::TipOver {
             knot: nearest_knot(s),

@@ -541,6 +541,7 @@ pub(super) fn validate_input<'a>(
                     actuator: ACTUATORS[v.actuator],
                     pressure_mpa: v.pressure / 1e6,
                     relief_mpa: v.relief / 1e6,
+                    reserve: hyd.reserve,
                 });
             }
             // The machine must stand at every knot with the payload held still (Sec. 5.2).

@@ -10,6 +10,7 @@
 mod common;
 
 mod bad_input;
+mod braking;
 mod calibration_matches_thesis;
 mod least_energy_timing;
 mod malformed_files;
