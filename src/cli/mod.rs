@@ -2,7 +2,8 @@
 //! Without the `gui` feature the window, `--screenshot` and `replay` answer that they need it.
 //!
 //! This file holds the clap tree and the dispatch; each command family has its own file, and
-//! `plan_flags` (the planning flags and the files they name) is the leaf they all read.
+//! `plan_flags` (the planning flags and the files they name) is the leaf they all read, and
+//! `flight` (a flown plan's CSV and JSON) the one that `simulate`, `plan --fly` and `route` read.
 //! Everything a command prints goes through `outln!`, so a closed stdout (`hydroplan … | head`)
 //! ends it quietly with exit code 0.
 
@@ -36,6 +37,7 @@ macro_rules! out {
 
 mod check;
 mod figure;
+mod flight;
 mod plan;
 mod plan_flags;
 mod presets;
@@ -102,8 +104,9 @@ enum ModeArg {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Plan the fastest feasible motion along a preset's path and print a summary.
-    Plan(plan_flags::PlanArgs),
+    /// Plan the fastest feasible motion along a preset's path and print a summary; with --fly,
+    /// also fly it through the dynamic twin and say how close it flies and when it arrives.
+    Plan(plan::PlanCmdArgs),
     /// List the presets that open by name: the bundled ones and those in --presets DIR.
     Presets,
     /// Check the taught path without planning: reach and limits of every knot, the joint limits

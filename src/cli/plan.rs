@@ -1,13 +1,30 @@
-//! `hydroplan plan`: the plan's summary on stdout, its samples and summary to `--csv`/`--json`.
+//! `hydroplan plan`: the plan's summary on stdout, its samples and summary to `--csv`/`--json`;
+//! with `--fly`, the plan flown through the dynamic twin, in words and as the JSON's `flight`.
 
 use anyhow::{Context, Result};
+use clap::Args;
 use hydroplan_core::energy::plan_energy;
+use hydroplan_core::twin::Feedback;
 use hydroplan_core::{Machine, Plan, export};
 
+use super::flight::Flown;
 use super::plan_flags::{Files, PlanArgs, plan_from_args, plan_request};
 
+/// `plan` arguments: the planning flags, and `--fly`.
+#[derive(Debug, Args)]
+pub(super) struct PlanCmdArgs {
+    /// Fly the plan through the dynamic twin with the tracking controller (as `simulate` does):
+    /// a line in words on how close it flies and when it arrives, and the JSON gains `flight`
+    /// (simulate's keys).
+    #[arg(long)]
+    fly: bool,
+    #[command(flatten)]
+    plan: PlanArgs,
+}
+
 /// `hydroplan plan`: plans the preset as the flags say and prints the summary.
-pub(super) fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
+pub(super) fn plan_cmd(files: &Files, c: &PlanCmdArgs) -> Result<()> {
+    let a = &c.plan;
     let (machine, preset, req) = plan_request(files, a)?;
     let payload = req.payload_kg;
     let p = plan_from_args(&machine, &req, a)?;
@@ -74,11 +91,23 @@ pub(super) fn plan_cmd(files: &Files, a: &PlanArgs) -> Result<()> {
         energy.fuel_g,
         100.0 * energy.share_open_centre()
     )?;
-    write_exports(&machine, &p, a)
+    let flown = if c.fly {
+        let f = Flown::fly(&machine, &p, Feedback::Track)?;
+        outln!("  flown (track):           {}", f.flight.summary())?;
+        Some(f)
+    } else {
+        None
+    };
+    write_plan_exports(&machine, &p, a, flown.as_ref())
 }
 
 /// The plan's `--csv` and `--json` files, where asked (the JSON with the plan's energy and fuel).
 pub(super) fn write_exports(machine: &Machine, p: &Plan, a: &PlanArgs) -> Result<()> {
+    write_plan_exports(machine, p, a, None)
+}
+
+/// [`write_exports`], the JSON with the plan's flight under `flight` where it was flown.
+fn write_plan_exports(machine: &Machine, p: &Plan, a: &PlanArgs, flown: Option<&Flown>) -> Result<()> {
     if let Some(path) = &a.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         export::write_csv(p, std::io::BufWriter::new(f)).with_context(|| format!("cannot write {}", path.display()))?;
@@ -87,6 +116,9 @@ pub(super) fn write_exports(machine: &Machine, p: &Plan, a: &PlanArgs) -> Result
     if let Some(path) = &a.json {
         let mut v = export::to_json(p);
         export::insert_energy(&mut v, &plan_energy(machine, p));
+        if let (Some(f), Some(map)) = (flown, v.as_object_mut()) {
+            map.insert("flight".to_string(), f.to_json());
+        }
         let text = serde_json::to_string_pretty(&v)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         outln!("  wrote {}", path.display())?;

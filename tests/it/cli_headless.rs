@@ -1152,6 +1152,90 @@ fn simulate_tracks_by_default_and_reports_the_contour_arrival_and_settling() {
     assert!(v["makeup_samples"].as_u64().unwrap() <= rows.len() as u64);
 }
 
+/// `a` and `b` agree: the same keys, numbers within 1e-9 of each other (relative above 1), the
+/// same text, nulls and booleans; `path` names where in the object a disagreement is.
+fn assert_same_json(a: &serde_json::Value, b: &serde_json::Value, path: &str) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let (kx, ky): (Vec<&String>, Vec<&String>) = (x.keys().collect(), y.keys().collect());
+            assert_eq!(kx, ky, "the keys of {path}");
+            for (k, v) in x {
+                assert_same_json(v, &y[k], &format!("{path}.{k}"));
+            }
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{path}: {x} against {y}");
+        }
+        _ => assert_eq!(a, b, "{path}"),
+    }
+}
+
+#[test]
+fn plan_fly_writes_the_flight_simulate_writes_and_says_it_in_words() {
+    let scratch = Scratch::new("cli");
+    let (planned, simulated) = (scratch.join("plan.json"), scratch.join("sim.json"));
+    let out = bin()
+        .args(["plan", "--fly", "--payload", "500"])
+        .arg(example1())
+        .arg("--json")
+        .arg(&planned)
+        .output()
+        .unwrap();
+    let stdout = ok(&out);
+    let sim = bin()
+        .args(["simulate", "--payload", "500"])
+        .arg(example1())
+        .arg("--json")
+        .arg(&simulated)
+        .output()
+        .unwrap();
+    ok(&sim);
+    let read = |p: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let (plan, mut simulate) = (read(&planned), read(&simulated));
+    let mut flight = plan["flight"].clone();
+    // The same computation on the same plan: every key and figure of simulate's, but the wall
+    // clock of the simulation.
+    for v in [&mut flight, &mut simulate] {
+        let ms = v.as_object_mut().unwrap().remove("simulation_ms").unwrap();
+        assert!(ms.as_f64().unwrap() > 0.0, "{ms}");
+    }
+    assert_same_json(&flight, &simulate, "flight");
+    assert_eq!(flight["feedback"], "track");
+    let motion = plan["motion_time_s"].as_f64().unwrap();
+    assert!((flight["motion_time_s"].as_f64().unwrap() - motion).abs() < 1e-12);
+    // The words line: the largest contour deviation in mm, and the arrival against the plan's
+    // time, or why it never arrives.
+    let line = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("flown (track):"))
+        .unwrap_or_else(|| panic!("no flight line in {stdout}"));
+    let contour = format!("{:.0} mm", flight["max_contour_mm"].as_f64().unwrap());
+    assert!(line.contains(&contour), "{line} lacks {contour}");
+    match (flight["arrival_time_s"].as_f64(), flight["settled_at_s"].as_f64()) {
+        (Some(t), Some(_)) => {
+            assert!(line.contains(&format!("({t:.2} s)")), "{line}");
+            if t - motion >= 0.005 {
+                assert!(line.contains(&format!("{:.2} s late", t - motion)), "{line}");
+            }
+        }
+        (None, _) => assert!(line.contains("never arrives") && line.contains("--reserve"), "{line}"),
+        (Some(_), None) => assert!(line.contains("does not settle") && line.contains("--reserve"), "{line}"),
+    }
+    // Without --fly, neither the line nor the key.
+    let bare = scratch.join("bare.json");
+    let out = bin()
+        .arg("plan")
+        .arg(example1())
+        .arg("--json")
+        .arg(&bare)
+        .output()
+        .unwrap();
+    assert!(!ok(&out).contains("flown"));
+    assert!(read(&bare).get("flight").is_none());
+}
+
 /// Today's first 26 CSV columns of `simulate`, as the contract names them.
 fn hydroplan_cli_columns() -> [&'static str; 26] {
     [

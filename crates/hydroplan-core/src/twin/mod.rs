@@ -16,7 +16,8 @@
 //! Every parameter is in the hydraulics file's `[dynamics]`, `[feedback]` and `[tracking]` sections
 //! ([`DynamicParams`](crate::hydraulics::DynamicParams), [`FeedbackGains`](crate::hydraulics::FeedbackGains),
 //! [`TrackingGains`](crate::hydraulics::TrackingGains)). What a flight reports is in [`metrics`]; the
-//! tracking controller is in `track.rs` ([`Feedback::Track`]).
+//! tracking controller is in `track.rs` ([`Feedback::Track`]); a flight in words a trainer reads, in
+//! `words.rs` ([`Flight::summary`]).
 //!
 //! Still left out: leakage, the chambers' volume change over a stroke in C, hose and line
 //! pressure drops, the engine's speed droop, the cylinders' end cushions, the valves' flow
@@ -31,6 +32,7 @@ pub mod orifice;
 #[cfg(test)]
 mod tests;
 mod track;
+mod words;
 
 pub use flight::{Feedback, Flight, FlightSample, fly};
 
