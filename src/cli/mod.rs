@@ -114,7 +114,8 @@ enum Command {
     Check(check::CheckArgs),
     /// Find the fastest route from a preset's first to its last knot (or --from/--to) through its
     /// work cell: a joint-space roadmap searched in the order of a lower bound, each candidate
-    /// fully planned, the best polished; prints the taught and the route's time.
+    /// fully planned, the best polished, then flown through the dynamic twin; prints the taught
+    /// and the route's time and, in words, how the route flies.
     Route(route::RouteArgs),
     /// Plan as `plan` does (with every flag of plan), then fly the plan through the dynamic
     /// model of the machine (oil compressibility, valve lags, pump regulator, relief valves):

@@ -1,5 +1,6 @@
 //! `hydroplan route`: the fastest route through the work cell, from a preset's first knot to its
-//! last (or `--from`/`--to`), with a progress line on a terminal.
+//! last (or `--from`/`--to`), with a progress line on a terminal; the winner is flown through the
+//! dynamic twin after the search, in words and as the JSON's `flight`.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -8,8 +9,10 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use hydroplan_core::energy::plan_energy;
+use hydroplan_core::twin::Feedback;
 use hydroplan_core::{Knots, PlanRequest, RouteEvent, RouteProgress, RouteRequest, export, route};
 
+use super::flight::Flown;
 use super::plan_flags::{Common, Files, load, options};
 
 /// `route` arguments.
@@ -142,6 +145,8 @@ pub(super) fn route_cmd(files: &Files, a: &RouteArgs) -> Result<()> {
         "  after the polish:        {:.3} s (knots within 0.1 m)",
         r.plan.duration()
     )?;
+    let flown = Flown::fly(&machine, &r.plan, Feedback::Track)?;
+    outln!("  flown (track):           {}", flown.flight.summary())?;
     if let Some(path) = &a.csv {
         let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
         export::write_csv(&r.plan, std::io::BufWriter::new(f))
@@ -151,6 +156,9 @@ pub(super) fn route_cmd(files: &Files, a: &RouteArgs) -> Result<()> {
     if let Some(path) = &a.json {
         let mut v = export::route_to_json(&r);
         export::insert_energy(&mut v, &plan_energy(&machine, &r.plan));
+        if let Some(map) = v.as_object_mut() {
+            map.insert("flight".to_string(), flown.to_json());
+        }
         let text = serde_json::to_string_pretty(&v)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
         outln!("  wrote {}", path.display())?;

@@ -649,7 +649,9 @@ fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("taught path:             infeasible"), "{text}");
-    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().next(), Some(COLUMNS));
+    // The plan's columns, in their order; columns added later come after them.
+    let header = std::fs::read_to_string(&csv).unwrap().lines().next().unwrap().to_string();
+    assert!(header.starts_with(&format!("{COLUMNS},")) || header == COLUMNS, "{header}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for key in [
         "motion_time_s",
@@ -670,16 +672,36 @@ fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
     assert!(v["proved_best_on_roadmap"].is_boolean());
     assert!(v["candidates_planned"].as_u64().unwrap() >= 1);
     assert!(v["lower_bound_s"].as_f64().unwrap() <= v["motion_time_s"].as_f64().unwrap() + 0.5);
-    // Every key of plan's JSON is there too.
+    // Every key of plan's JSON is there too, `flight` with every key of a flown plan's.
     let plan_json = scratch.join("walled_plan.json");
     let _ = bin()
-        .args(["plan", "example1_pick_and_place", "--json"])
+        .args(["plan", "example1_pick_and_place", "--fly", "--json"])
         .arg(&plan_json)
         .output()
         .unwrap();
     let p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_json).unwrap()).unwrap();
     for key in p.as_object().unwrap().keys() {
         assert!(v.get(key).is_some(), "the route JSON lacks plan's '{key}'");
+    }
+    let flight = &v["flight"];
+    let keys = |x: &serde_json::Value| x.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(keys(flight), keys(&p["flight"]));
+    // The flight is the winner's, after the polish: its motion time is the route plan's.
+    let motion = v["motion_time_s"].as_f64().unwrap();
+    assert!(
+        (flight["motion_time_s"].as_f64().unwrap() - motion).abs() < 1e-12,
+        "{flight}"
+    );
+    assert_eq!(flight["feedback"], "track");
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("flown (track):"))
+        .unwrap_or_else(|| panic!("no flight line in {text}"));
+    let contour = format!("{:.0} mm", flight["max_contour_mm"].as_f64().unwrap());
+    assert!(line.contains(&contour), "{line} lacks {contour}");
+    match flight["arrival_time_s"].as_f64() {
+        Some(t) if flight["settled_at_s"].is_number() => assert!(line.contains(&format!("({t:.2} s)")), "{line}"),
+        _ => assert!(line.contains("--reserve"), "{line}"),
     }
 }
 
