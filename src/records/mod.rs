@@ -91,6 +91,7 @@ mod tests {
             knots_xyz: vec![[0.0; 3], [2.0, 0.0, 0.0]],
             knot_times: vec![0.0, 2.0],
             grapple_path: vec![[0.0; 3], [2.0, 0.0, 0.0]],
+            flown_arrival_s: None,
         };
         score(&run, &optimum, &ScoreOptions::default()).unwrap()
     }

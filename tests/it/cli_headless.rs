@@ -650,8 +650,16 @@ fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("taught path:             infeasible"), "{text}");
     // The plan's columns, in their order; columns added later come after them.
-    let header = std::fs::read_to_string(&csv).unwrap().lines().next().unwrap().to_string();
-    assert!(header.starts_with(&format!("{COLUMNS},")) || header == COLUMNS, "{header}");
+    let header = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        header.starts_with(&format!("{COLUMNS},")) || header == COLUMNS,
+        "{header}"
+    );
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for key in [
         "motion_time_s",
@@ -840,6 +848,7 @@ fn seed_records(file: &Path) {
         knots_xyz: vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]],
         knot_times: vec![0.0, 2.0],
         grapple_path: vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]],
+        flown_arrival_s: None,
     };
     let mut r = Records::open(file).unwrap();
     for (name, times) in [("Ada Lovelace", [3.0, 2.5]), ("Bo", [4.0, 2.2])] {
@@ -954,6 +963,69 @@ fn records_list_and_export_write_the_promised_json_keys_and_a_table_with_units()
         );
     }
     assert_eq!(lines.count(), 4);
+}
+
+#[test]
+fn a_run_scored_against_a_flown_optimum_lists_the_flown_arrival_as_its_optimum() {
+    use hydroplan::records::{NewRun, Records};
+    use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreOptions, score};
+    let scratch = Scratch::new("cli");
+    let (file, json) = (scratch.join("records.sqlite"), scratch.join("records.json"));
+    let _ = std::fs::remove_file(&file);
+    // A 2 s plan whose flight arrives at 2.5 s, and a 3 s run.
+    let knots = vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]];
+    let optimum = Optimum {
+        knots_xyz: knots.clone(),
+        knot_times: vec![0.0, 2.0],
+        grapple_path: knots.clone(),
+        flown_arrival_s: None,
+    }
+    .with_flown_arrival(Some(2.5));
+    let at = |t: f64, xyz: [f64; 3]| RunSample {
+        t,
+        xyz,
+        ..RunSample::default()
+    };
+    let run = RecordedRun {
+        samples: vec![at(0.0, knots[0]), at(3.0, knots[1])],
+        fence_breaches: 0,
+    };
+    let card = score(&run, &optimum, &ScoreOptions::default()).unwrap();
+    let mut r = Records::open(&file).unwrap();
+    let session = r.start_session(r.add_trainee("Ada").unwrap()).unwrap();
+    let new = NewRun {
+        preset: "example1_pick_and_place".into(),
+        payload_kg: 0.0,
+        knots_xyz: knots,
+        started_at: None,
+        score: card,
+    };
+    r.add_run(session, &new).unwrap();
+    drop(r);
+    let out = bin()
+        .args(["records", "list", "--records"])
+        .arg(&file)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    ok(&out);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let listed = &v["runs"][0];
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    // The optimum is the flown arrival, the plan's time beside it: 3 s is 1.2 × what the machine
+    // reaches, not 1.5 × the plan.
+    assert!((num(&listed["optimal_time_s"]) - 2.5).abs() < 1e-12, "{listed}");
+    assert!((num(&listed["ratio"]) - 1.2).abs() < 1e-12, "{listed}");
+    assert!(
+        (num(&listed["score"]["optimum_flown_s"]) - 2.5).abs() < 1e-12,
+        "{listed}"
+    );
+    assert!(
+        (num(&listed["score"]["optimum_planned_s"]) - 2.0).abs() < 1e-12,
+        "{listed}"
+    );
+    assert!((num(&listed["score"]["segments"][0]["optimal_time_s"]) - 2.0).abs() < 1e-12);
 }
 
 #[test]

@@ -32,6 +32,7 @@ fn card(i: usize) -> ScoreCard {
         knots_xyz: vec![[0.0; 3], [2.0, 0.0, 0.0]],
         knot_times: vec![0.0, 2.0],
         grapple_path: vec![[0.0; 3], [2.0, 0.0, 0.0]],
+        flown_arrival_s: None,
     };
     score(&run, &optimum, &ScoreOptions::default()).unwrap()
 }

@@ -20,7 +20,12 @@
 //! - relief events, tip-margin breaches and tip-overs count *entries*: a sample in that state
 //!   whose predecessor was not (a run that starts in it counts one);
 //! - a lever reversal is a lever pushed beyond the deadband on the other side from where it was
-//!   last beyond it (trembling inside the deadband counts nothing).
+//!   last beyond it (trembling inside the deadband counts nothing);
+//! - the optimum's time, the one T is set against (`optimal_time_s`, `ratio`), is the flown
+//!   plan's arrival at the last knot where the optimum carries it ([`Optimum::flown_arrival_s`]:
+//!   the plan flown through the dynamic twin, a time the machine reaches), else the plan's motion
+//!   time; the card keeps both beside it (`optimum_flown_s`, `optimum_planned_s`). The segments
+//!   are set against the plan's knot times, which the twin does not time on the way.
 
 use serde::{Deserialize, Serialize};
 
@@ -98,6 +103,11 @@ pub struct Optimum {
     pub knot_times: Vec<f64>,
     /// The plan's grapple path (m), in time order.
     pub grapple_path: Vec<[f64; 3]>,
+    /// When the plan, flown through the dynamic twin, arrives at the last knot (s; the twin's
+    /// `Flight::arrival_time_s`); `None` where it was not flown or never arrives, and the plan's
+    /// motion time stands.
+    #[serde(default)]
+    pub flown_arrival_s: Option<f64>,
 }
 
 impl Optimum {
@@ -107,12 +117,26 @@ impl Optimum {
             knots_xyz: plan.taught_knots_xyz.clone(),
             knot_times: plan.knot_times().to_vec(),
             grapple_path: plan.samples().iter().map(|s| s.xyz).collect(),
+            flown_arrival_s: None,
         }
     }
 
-    /// Motion time of the optimum (s): the time it passes the last knot.
+    /// This optimum with the flown plan's arrival at the last knot (s), or without one (`None`).
+    pub fn with_flown_arrival(self, arrival_s: Option<f64>) -> Self {
+        Optimum {
+            flown_arrival_s: arrival_s,
+            ..self
+        }
+    }
+
+    /// Motion time of the optimum's plan (s): the time it passes the last knot.
     pub fn duration(&self) -> f64 {
         self.knot_times.last().copied().unwrap_or(0.0)
+    }
+
+    /// The time a run is set against (s): the flown arrival where known, else [`Self::duration`].
+    pub fn target_time_s(&self) -> f64 {
+        self.flown_arrival_s.unwrap_or_else(|| self.duration())
     }
 }
 
@@ -159,10 +183,19 @@ pub struct SegmentScore {
 pub struct ScoreCard {
     /// The run's time T (s).
     pub time_s: f64,
-    /// The optimum's motion time (s).
+    /// The optimum's time (s): the flown plan's arrival where known, else the plan's motion time
+    /// ([`Optimum::target_time_s`]).
     pub optimal_time_s: f64,
     /// T over the optimum's time: 1 is optimal, 1.5 half as long again.
     pub ratio: f64,
+    /// The plan's motion time (s), beside the optimum's time; `None` in cards scored before it
+    /// was kept, whose `optimal_time_s` is the plan's.
+    #[serde(default)]
+    pub optimum_planned_s: Option<f64>,
+    /// The flown plan's arrival at the last knot (s), where the optimum carries it; then it is
+    /// `optimal_time_s`.
+    #[serde(default)]
+    pub optimum_flown_s: Option<f64>,
     /// Whether the run ended within the knot tolerance of the last knot.
     pub arrived: bool,
     /// Time each knot was passed (s from the run's start); `None` where it was not.
@@ -199,8 +232,11 @@ pub struct ScoreCard {
 /// flown), `optimal_time_s`, `ratio` (time over optimal time), then on the total row only:
 /// `mean_deviation_m`, `max_deviation_m`, `saturated_share` (0 … 1), `relief_events`,
 /// `tip_margin_breaches`, `tip_overs`, `fence_breaches`, `lever_reversals` (all three levers),
-/// `energy_j` (empty where unknown).
-pub const CSV_COLUMNS: &str = "row,from_knot,to_knot,time_s,optimal_time_s,ratio,mean_deviation_m,max_deviation_m,saturated_share,relief_events,tip_margin_breaches,tip_overs,fence_breaches,lever_reversals,energy_j";
+/// `energy_j` (empty where unknown), `optimum_planned_s` (the plan's motion time),
+/// `optimum_flown_s` (the flown plan's arrival, empty where unknown). A segment's
+/// `optimal_time_s` is the plan's; the total's is the optimum's time, the flown arrival where
+/// known.
+pub const CSV_COLUMNS: &str = "row,from_knot,to_knot,time_s,optimal_time_s,ratio,mean_deviation_m,max_deviation_m,saturated_share,relief_events,tip_margin_breaches,tip_overs,fence_breaches,lever_reversals,energy_j,optimum_planned_s,optimum_flown_s";
 
 impl ScoreCard {
     /// The card as pretty JSON (the serde field names are the keys).
@@ -215,7 +251,7 @@ impl ScoreCard {
         let mut out = format!("{CSV_COLUMNS}\n");
         for s in &self.segments {
             out += &format!(
-                "segment,{},{},{},{},{},,,,,,,,,\n",
+                "segment,{},{},{},{},{},,,,,,,,,,,\n",
                 s.from_knot,
                 s.to_knot,
                 opt(s.time_s),
@@ -224,7 +260,7 @@ impl ScoreCard {
             );
         }
         out += &format!(
-            "total,0,{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "total,0,{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             self.knot_pass_s.len().saturating_sub(1),
             self.time_s,
             self.optimal_time_s,
@@ -237,7 +273,9 @@ impl ScoreCard {
             self.tip_overs,
             self.fence_breaches,
             self.lever_reversals.iter().sum::<usize>(),
-            opt(self.energy_j)
+            opt(self.energy_j),
+            opt(self.optimum_planned_s),
+            opt(self.optimum_flown_s)
         );
         out
     }
@@ -291,6 +329,13 @@ fn check(run: &RecordedRun, optimum: &Optimum) -> Result<()> {
     }
     if optimum.grapple_path.is_empty() || !(optimum.duration() > 0.0) {
         return Err(bad("the optimum has no grapple path or no motion time".to_string()));
+    }
+    if let Some(t) = optimum.flown_arrival_s
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(bad(format!(
+            "the optimum's flown arrival is {t} s; it needs a positive time, or none where the plan was not flown"
+        )));
     }
     Ok(())
 }
@@ -381,11 +426,13 @@ pub fn score(run: &RecordedRun, optimum: &Optimum, options: &ScoreOptions) -> Re
         }
     }
 
-    let optimal_time_s = optimum.duration();
+    let optimal_time_s = optimum.target_time_s();
     Ok(ScoreCard {
         time_s,
         optimal_time_s,
         ratio: time_s / optimal_time_s,
+        optimum_planned_s: Some(optimum.duration()),
+        optimum_flown_s: optimum.flown_arrival_s,
         arrived,
         knot_pass_s: pass,
         segments,
@@ -415,6 +462,7 @@ mod tests {
             knot_times: vec![0.0, 2.0, 5.0],
             grapple_path: knots.clone(),
             knots_xyz: knots,
+            flown_arrival_s: None,
         }
     }
 
@@ -570,6 +618,61 @@ mod tests {
                 Err(Error::BadRun { .. })
             ));
         }
+    }
+
+    #[test]
+    fn a_flown_arrival_later_than_the_plan_is_the_cards_optimum_with_the_plans_time_beside_it() {
+        let run = scripted_run();
+        let planned = score(&run, &l_optimum(), &ScoreOptions::default()).unwrap();
+        // Not flown: the plan's 5 s is the optimum.
+        assert_relative_eq!(planned.optimal_time_s, 5.0, epsilon = 1e-12);
+        assert_relative_eq!(planned.ratio, 6.0 / 5.0, epsilon = 1e-12);
+        assert_eq!(planned.optimum_planned_s, Some(5.0));
+        assert_eq!(planned.optimum_flown_s, None);
+        // Flown, the machine arrives at 6 s: the 6 s run is then as fast as the machine.
+        let flown_optimum = l_optimum().with_flown_arrival(Some(6.0));
+        assert_relative_eq!(flown_optimum.target_time_s(), 6.0, epsilon = 1e-12);
+        assert_relative_eq!(flown_optimum.duration(), 5.0, epsilon = 1e-12);
+        let flown = score(&run, &flown_optimum, &ScoreOptions::default()).unwrap();
+        assert_relative_eq!(flown.optimal_time_s, 6.0, epsilon = 1e-12);
+        assert_relative_eq!(flown.ratio, 1.0, epsilon = 1e-12);
+        assert_eq!(flown.optimum_planned_s, Some(5.0));
+        assert_eq!(flown.optimum_flown_s, Some(6.0));
+        // The segments keep the plan's knot times; every other figure is the run's own.
+        assert_eq!(flown.segments, planned.segments);
+        assert_eq!(flown.knot_pass_s, planned.knot_pass_s);
+        assert_relative_eq!(flown.mean_deviation_m, planned.mean_deviation_m, epsilon = 1e-12);
+        // The CSV's total row carries the optimum's time and both beside it.
+        let csv = flown.to_csv();
+        let total: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+        let col = |name: &str| CSV_COLUMNS.split(',').position(|c| c == name).unwrap();
+        assert_eq!(total[col("optimal_time_s")], "6");
+        assert_eq!(total[col("ratio")], "1");
+        assert_eq!(total[col("optimum_planned_s")], "5");
+        assert_eq!(total[col("optimum_flown_s")], "6");
+        let unflown_total = planned.to_csv().lines().last().unwrap().to_string();
+        assert!(unflown_total.ends_with(",5,"), "{unflown_total}");
+    }
+
+    #[test]
+    fn a_flown_arrival_that_is_no_time_is_refused_and_an_older_card_reads_without_one() {
+        for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let o = l_optimum().with_flown_arrival(Some(t));
+            let e = score(&scripted_run(), &o, &ScoreOptions::default()).unwrap_err();
+            assert!(e.to_string().contains("flown arrival"), "{e}");
+        }
+        // A card stored before the flown arrival was kept: its keys absent, read as none.
+        let c = score(&scripted_run(), &l_optimum(), &ScoreOptions::default()).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&c.to_json()).unwrap();
+        let map = v.as_object_mut().unwrap();
+        map.remove("optimum_planned_s");
+        map.remove("optimum_flown_s");
+        let old: ScoreCard = serde_json::from_value(v).unwrap();
+        assert_eq!((old.optimum_planned_s, old.optimum_flown_s), (None, None));
+        assert_relative_eq!(old.optimal_time_s, 5.0, epsilon = 1e-12);
+        let mut o = serde_json::to_value(l_optimum()).unwrap();
+        o.as_object_mut().unwrap().remove("flown_arrival_s");
+        assert_eq!(serde_json::from_value::<Optimum>(o).unwrap().flown_arrival_s, None);
     }
 
     #[test]
