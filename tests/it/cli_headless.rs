@@ -6,7 +6,7 @@ use std::process::Command;
 
 use crate::common::{self, Scratch, bin, example1, ok, preset};
 
-const COLUMNS: &str = "t_s,swing_deg,boom_deg,stick_deg,swing_vel_deg_s,boom_vel_deg_s,stick_vel_deg_s,swing_acc_deg_s2,boom_acc_deg_s2,stick_acc_deg_s2,swing_torque_nm,boom_torque_nm,stick_torque_nm,x_m,y_m,z_m,q_swing_lpm,q_boom_lpm,q_stick_lpm,q_pump_lpm,p1_mpa,p2_mpa,spool_swing,spool_boom,spool_stick,k1,k2,k,tip_margin,clearance_m,x_vel_m_s,y_vel_m_s,z_vel_m_s,swing_voltage_v,boom_voltage_v,stick_voltage_v";
+const COLUMNS: &str = "t_s,swing_deg,boom_deg,stick_deg,swing_vel_deg_s,boom_vel_deg_s,stick_vel_deg_s,swing_acc_deg_s2,boom_acc_deg_s2,stick_acc_deg_s2,swing_torque_nm,boom_torque_nm,stick_torque_nm,x_m,y_m,z_m,q_swing_lpm,q_boom_lpm,q_stick_lpm,q_pump_lpm,p1_mpa,p2_mpa,spool_swing,spool_boom,spool_stick,k1,k2,k,tip_margin,clearance_m,x_vel_m_s,y_vel_m_s,z_vel_m_s,swing_voltage_v,boom_voltage_v,stick_voltage_v,swing_out_mpa,boom_out_mpa,stick_out_mpa,makeup_lpm";
 
 #[test]
 fn plan_prints_a_summary_and_writes_csv_and_json_that_agree() {
@@ -649,7 +649,14 @@ fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("taught path:             infeasible"), "{text}");
-    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().next(), Some(COLUMNS));
+    // The plan's columns, in their order; columns added later come after them.
+    let header = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert_eq!(header, COLUMNS);
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for key in [
         "motion_time_s",
@@ -670,16 +677,36 @@ fn route_writes_plan_json_with_the_route_keys_and_csv_with_plan_columns() {
     assert!(v["proved_best_on_roadmap"].is_boolean());
     assert!(v["candidates_planned"].as_u64().unwrap() >= 1);
     assert!(v["lower_bound_s"].as_f64().unwrap() <= v["motion_time_s"].as_f64().unwrap() + 0.5);
-    // Every key of plan's JSON is there too.
+    // Every key of plan's JSON is there too, `flight` with every key of a flown plan's.
     let plan_json = scratch.join("walled_plan.json");
     let _ = bin()
-        .args(["plan", "example1_pick_and_place", "--json"])
+        .args(["plan", "example1_pick_and_place", "--fly", "--json"])
         .arg(&plan_json)
         .output()
         .unwrap();
     let p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_json).unwrap()).unwrap();
     for key in p.as_object().unwrap().keys() {
         assert!(v.get(key).is_some(), "the route JSON lacks plan's '{key}'");
+    }
+    let flight = &v["flight"];
+    let keys = |x: &serde_json::Value| x.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(keys(flight), keys(&p["flight"]));
+    // The flight is the winner's, after the polish: its motion time is the route plan's.
+    let motion = v["motion_time_s"].as_f64().unwrap();
+    assert!(
+        (flight["motion_time_s"].as_f64().unwrap() - motion).abs() < 1e-12,
+        "{flight}"
+    );
+    assert_eq!(flight["feedback"], "track");
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("flown (track):"))
+        .unwrap_or_else(|| panic!("no flight line in {text}"));
+    let contour = format!("{:.0} mm", flight["max_contour_mm"].as_f64().unwrap());
+    assert!(line.contains(&contour), "{line} lacks {contour}");
+    match flight["arrival_time_s"].as_f64() {
+        Some(t) if flight["settled_at_s"].is_number() => assert!(line.contains(&format!("({t:.2} s)")), "{line}"),
+        _ => assert!(line.contains("--reserve"), "{line}"),
     }
 }
 
@@ -818,6 +845,7 @@ fn seed_records(file: &Path) {
         knots_xyz: vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]],
         knot_times: vec![0.0, 2.0],
         grapple_path: vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]],
+        flown_arrival_s: None,
     };
     let mut r = Records::open(file).unwrap();
     for (name, times) in [("Ada Lovelace", [3.0, 2.5]), ("Bo", [4.0, 2.2])] {
@@ -932,6 +960,69 @@ fn records_list_and_export_write_the_promised_json_keys_and_a_table_with_units()
         );
     }
     assert_eq!(lines.count(), 4);
+}
+
+#[test]
+fn a_run_scored_against_a_flown_optimum_lists_the_flown_arrival_as_its_optimum() {
+    use hydroplan::records::{NewRun, Records};
+    use hydroplan_core::{Optimum, RecordedRun, RunSample, ScoreOptions, score};
+    let scratch = Scratch::new("cli");
+    let (file, json) = (scratch.join("records.sqlite"), scratch.join("records.json"));
+    let _ = std::fs::remove_file(&file);
+    // A 2 s plan whose flight arrives at 2.5 s, and a 3 s run.
+    let knots = vec![[4.0, 0.0, -1.0], [5.0, 1.0, -1.0]];
+    let optimum = Optimum {
+        knots_xyz: knots.clone(),
+        knot_times: vec![0.0, 2.0],
+        grapple_path: knots.clone(),
+        flown_arrival_s: None,
+    }
+    .with_flown_arrival(Some(2.5));
+    let at = |t: f64, xyz: [f64; 3]| RunSample {
+        t,
+        xyz,
+        ..RunSample::default()
+    };
+    let run = RecordedRun {
+        samples: vec![at(0.0, knots[0]), at(3.0, knots[1])],
+        fence_breaches: 0,
+    };
+    let card = score(&run, &optimum, &ScoreOptions::default()).unwrap();
+    let mut r = Records::open(&file).unwrap();
+    let session = r.start_session(r.add_trainee("Ada").unwrap()).unwrap();
+    let new = NewRun {
+        preset: "example1_pick_and_place".into(),
+        payload_kg: 0.0,
+        knots_xyz: knots,
+        started_at: None,
+        score: card,
+    };
+    r.add_run(session, &new).unwrap();
+    drop(r);
+    let out = bin()
+        .args(["records", "list", "--records"])
+        .arg(&file)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    ok(&out);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let listed = &v["runs"][0];
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    // The optimum is the flown arrival, the plan's time beside it: 3 s is 1.2 × what the machine
+    // reaches, not 1.5 × the plan.
+    assert!((num(&listed["optimal_time_s"]) - 2.5).abs() < 1e-12, "{listed}");
+    assert!((num(&listed["ratio"]) - 1.2).abs() < 1e-12, "{listed}");
+    assert!(
+        (num(&listed["score"]["optimum_flown_s"]) - 2.5).abs() < 1e-12,
+        "{listed}"
+    );
+    assert!(
+        (num(&listed["score"]["optimum_planned_s"]) - 2.0).abs() < 1e-12,
+        "{listed}"
+    );
+    assert!((num(&listed["score"]["segments"][0]["optimal_time_s"]) - 2.0).abs() < 1e-12);
 }
 
 #[test]
@@ -1150,6 +1241,90 @@ fn simulate_tracks_by_default_and_reports_the_contour_arrival_and_settling() {
     assert!(num("makeup_s") >= 0.0 && num("makeup_s") <= last[col("t_s")] + 1e-9);
     assert!(num("port_relief_s") >= 0.0 && num("port_relief_s") <= last[col("t_s")] + 1e-9);
     assert!(v["makeup_samples"].as_u64().unwrap() <= rows.len() as u64);
+}
+
+/// `a` and `b` agree: the same keys, numbers within 1e-9 of each other (relative above 1), the
+/// same text, nulls and booleans; `path` names where in the object a disagreement is.
+fn assert_same_json(a: &serde_json::Value, b: &serde_json::Value, path: &str) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let (kx, ky): (Vec<&String>, Vec<&String>) = (x.keys().collect(), y.keys().collect());
+            assert_eq!(kx, ky, "the keys of {path}");
+            for (k, v) in x {
+                assert_same_json(v, &y[k], &format!("{path}.{k}"));
+            }
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{path}: {x} against {y}");
+        }
+        _ => assert_eq!(a, b, "{path}"),
+    }
+}
+
+#[test]
+fn plan_fly_writes_the_flight_simulate_writes_and_says_it_in_words() {
+    let scratch = Scratch::new("cli");
+    let (planned, simulated) = (scratch.join("plan.json"), scratch.join("sim.json"));
+    let out = bin()
+        .args(["plan", "--fly", "--payload", "500"])
+        .arg(example1())
+        .arg("--json")
+        .arg(&planned)
+        .output()
+        .unwrap();
+    let stdout = ok(&out);
+    let sim = bin()
+        .args(["simulate", "--payload", "500"])
+        .arg(example1())
+        .arg("--json")
+        .arg(&simulated)
+        .output()
+        .unwrap();
+    ok(&sim);
+    let read = |p: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let (plan, mut simulate) = (read(&planned), read(&simulated));
+    let mut flight = plan["flight"].clone();
+    // The same computation on the same plan: every key and figure of simulate's, but the wall
+    // clock of the simulation.
+    for v in [&mut flight, &mut simulate] {
+        let ms = v.as_object_mut().unwrap().remove("simulation_ms").unwrap();
+        assert!(ms.as_f64().unwrap() > 0.0, "{ms}");
+    }
+    assert_same_json(&flight, &simulate, "flight");
+    assert_eq!(flight["feedback"], "track");
+    let motion = plan["motion_time_s"].as_f64().unwrap();
+    assert!((flight["motion_time_s"].as_f64().unwrap() - motion).abs() < 1e-12);
+    // The words line: the largest contour deviation in mm, and the arrival against the plan's
+    // time, or why it never arrives.
+    let line = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("flown (track):"))
+        .unwrap_or_else(|| panic!("no flight line in {stdout}"));
+    let contour = format!("{:.0} mm", flight["max_contour_mm"].as_f64().unwrap());
+    assert!(line.contains(&contour), "{line} lacks {contour}");
+    match (flight["arrival_time_s"].as_f64(), flight["settled_at_s"].as_f64()) {
+        (Some(t), Some(_)) => {
+            assert!(line.contains(&format!("({t:.2} s)")), "{line}");
+            if t - motion >= 0.005 {
+                assert!(line.contains(&format!("{:.2} s late", t - motion)), "{line}");
+            }
+        }
+        (None, _) => assert!(line.contains("never arrives") && line.contains("--reserve"), "{line}"),
+        (Some(_), None) => assert!(line.contains("does not settle") && line.contains("--reserve"), "{line}"),
+    }
+    // Without --fly, neither the line nor the key.
+    let bare = scratch.join("bare.json");
+    let out = bin()
+        .arg("plan")
+        .arg(example1())
+        .arg("--json")
+        .arg(&bare)
+        .output()
+        .unwrap();
+    assert!(!ok(&out).contains("flown"));
+    assert!(read(&bare).get("flight").is_none());
 }
 
 /// Today's first 26 CSV columns of `simulate`, as the contract names them.

@@ -181,6 +181,21 @@ impl Default for PlanOptions {
     }
 }
 
+impl PlanOptions {
+    /// The machine as these options ask: [`Machine::for_crossover`], then overrunning loads
+    /// braked as [`PlanOptions::braking`] says and [`PlanOptions::reserve`] held back.
+    pub fn circuit<'m>(&self, machine: &'m Machine) -> std::borrow::Cow<'m, Machine> {
+        let m = machine.for_crossover(self.crossover);
+        if m.hydraulics.braking == self.braking && m.hydraulics.reserve == self.reserve {
+            return m;
+        }
+        let mut owned = m.into_owned();
+        owned.hydraulics.braking = self.braking;
+        owned.hydraulics.reserve = self.reserve;
+        std::borrow::Cow::Owned(owned)
+    }
+}
+
 /// The reserve plans hold back for the tracking feedback unless a request sets one: the least
 /// that lets the bundled cases be flown within the figures docs/method.md names.
 pub const DEFAULT_RESERVE: f64 = 0.0;

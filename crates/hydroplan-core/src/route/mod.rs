@@ -165,7 +165,7 @@ pub fn route(machine: &Machine, req: &RouteRequest, progress: &RouteProgress) ->
             reason: "give 0 s or more",
         });
     }
-    let machine = &*machine.for_options(&req.plan.options);
+    let machine = &*req.plan.options.circuit(machine);
     let base = PlanRequest {
         intervals: Intervals::Search,
         knot_tolerance_m: Vec::new(),

@@ -21,7 +21,7 @@ fn options(braking: Braking) -> PlanOptions {
 /// P_in − (A_o/A_i) P_out − P_load, relative to the larger pressure; and whether it brakes.
 fn balances(plan: &Plan) -> Vec<(f64, bool)> {
     let m = machine();
-    let h = &m.for_options(&plan.options).hydraulics;
+    let h = &plan.options.circuit(&m).hydraulics;
     let mut out = Vec::new();
     for s in plan.samples() {
         let d = h.demands(&s.state.pos, &s.state.vel, &s.torque);
@@ -48,7 +48,10 @@ fn every_reported_sample_balances_its_forces_where_the_outlet_brakes() {
     assert!(worst <= 1e-9, "force balance off by {worst} of the pressure");
     let free = example1(500.0, options(Braking::Free)).unwrap();
     let worst_free = balances(&free).iter().map(|(off, _)| *off).fold(0.0, f64::max);
-    assert!(worst_free > 0.1, "the clamp should leave a braking load unbalanced ({worst_free})");
+    assert!(
+        worst_free > 0.1,
+        "the clamp should leave a braking load unbalanced ({worst_free})"
+    );
 }
 
 /// The largest outlet pressure of actuator `a` over the plan's samples (Pa).
@@ -103,14 +106,20 @@ fn the_boom_port_relief_binds_on_a_heavy_payload_lowered_fast() {
     };
     let ports = plan(&m, &req(Braking::Ports), &Progress::none()).unwrap();
     let peak = max_outlet(&ports, 1);
-    assert!(peak <= relief * (1.0 + 1e-9), "boom outlet {peak} above its port relief");
+    assert!(
+        peak <= relief * (1.0 + 1e-9),
+        "boom outlet {peak} above its port relief"
+    );
     assert!(peak >= 0.99 * relief, "the port relief should bind: peak {peak}");
     let braking_samples = ports
         .samples()
         .iter()
         .filter(|s| s.hydraulics.valves[1].q_makeup > 0.0)
         .count();
-    assert!(braking_samples > 50, "only {braking_samples} samples with the boom on its make-up");
+    assert!(
+        braking_samples > 50,
+        "only {braking_samples} samples with the boom on its make-up"
+    );
 }
 
 #[test]
