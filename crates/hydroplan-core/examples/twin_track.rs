@@ -1,7 +1,8 @@
-//! Flies a preset's default plan with each feedback and prints what each flight reports:
+//! Flies a preset's default plan (planned as `hydroplan plan PRESET` plans it) with each feedback and prints what each flight reports:
 //! `cargo run -p hydroplan-core --release --example twin_track -- [preset] [payload_kg] [none,pi,track]`.
 //! `TRACKING="kp_v_per_deg = [1, 1, 1]; kt_v_per_knm = [0, 0, 0]"` replaces those lines of the
 //! hydraulics file's `[tracking]` (a what-if of the gains, for tuning on the model).
+//! `VERBOSE=N` prints every N-th sample of each flight (25 when N is not a number).
 
 use std::time::Instant;
 
@@ -32,7 +33,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sources = sources.with(HYDRAULICS_FILE, text);
     }
     let m = Machine::parse(&sources)?;
-    let planned = plan(&m, &PlanRequest::new(p.knots.clone(), payload), &Progress::none())?;
+    // As `hydroplan plan PRESET` plans it: the preset's work cell and knot tolerance, the
+    // default options.
+    let req = PlanRequest {
+        scene: p.scene.clone(),
+        knot_tolerance_m: p
+            .knot_tolerance_m
+            .as_ref()
+            .map_or_else(Vec::new, |t| t.per_knot(p.knots.len())),
+        ..PlanRequest::new(p.knots.clone(), payload)
+    };
+    let planned = plan(&m, &req, &Progress::none())?;
     println!("{preset} at {payload} kg: motion {:.3} s", planned.duration());
     for name in which.split(',') {
         let feedback = match name {
@@ -61,9 +72,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             f.steps
         );
         if std::env::var("VERBOSE").is_ok() {
-            for s in f.samples.iter().step_by(25) {
+            let every = std::env::var("VERBOSE").ok().and_then(|v| v.parse().ok()).unwrap_or(25);
+            for s in f.samples.iter().step_by(every) {
+                let at = planned.at(s.progress_s).pos;
+                let e: [f64; 3] = std::array::from_fn(|j| (at[j] - s.joints[j]).to_degrees());
                 println!(
-                    "    t {:6.2} s {:6.2} joints {:8.2} {:8.2} {:8.2} planned {:8.2} {:8.2} {:8.2} spools {:6.3} {:6.3} {:6.3} dev {:6.0} contour {:6.0} speed {:5.2}",
+                    "    t {:6.2} s {:6.2} joints {:8.2} {:8.2} {:8.2} planned {:8.2} {:8.2} {:8.2} spools {:6.3} {:6.3} {:6.3} dev {:6.0} contour {:6.0} speed {:5.2} error at s {:6.2} {:6.2} {:6.2} deg",
                     s.t,
                     s.progress_s,
                     s.joints[0].to_degrees(),
@@ -77,7 +91,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     s.spools[2],
                     s.deviation_m * 1e3,
                     s.contour_m * 1e3,
-                    s.speed_m_s
+                    s.speed_m_s,
+                    e[0],
+                    e[1],
+                    e[2]
                 );
             }
         }
