@@ -3,7 +3,7 @@
 //!
 //! Per joint, around the plan's open-loop voltage u_plan taken at the reference's progress s:
 //!
-//! u = u_plan(s) + kp e + ki ∫e + kv (θ̇_ref − θ̇) − kt (T − T_ref),  e = θ_ref(s) − θ,
+//! u = u_plan(s) + kp e + ki ∫e + kv (ṡ θ̇_ref − θ̇) − kt (T − T_ref),  e = θ_ref(s) − θ,
 //!
 //! with T the hydraulic torque the chamber pressures put on the joint (eqs. 2.3, 2.20) and
 //! T_ref the plan's torque (eq. 2.1) at s. The torque term is the load-pressure feedback of a
@@ -11,7 +11,8 @@
 //! the angle and velocity terms alone cannot do through the valve's lag. Every measurement is
 //! the joint's as it was [`TrackingGains::measurement_delay_s`] ago, through a first-order Padé
 //! all-pass (one state per signal). The sum is taken in the spool's flow-making stroke (past
-//! the dead band) and brought back through a smoothed dead-band inverse, so that a small
+//! the dead band; that part scaled by ṡ, the flow the reference's slowed clock asks for) and
+//! brought back through a smoothed dead-band inverse, so that a small
 //! correction about neutral opens the valve; the integrators are held back by back-calculation
 //! while a spool is at full stroke (anti-windup). The reference's clock runs at
 //! ṡ = 1 / (1 + (lag / L)²) ≤ 1, lag the grapple's distance behind the reference along the
@@ -144,10 +145,11 @@ impl Tracker<'_> {
             let de = rate * r.vel[j] - omega[j];
             let dt = seen[6 + j] - torque_ref[j];
             let correction = g.kp[j] * e + g.kv[j] * de - g.kt[j] * dt;
-            // The feedforward's flow-making stroke, plus the correction and the integral (in
-            // spool stroke), back through the smoothed dead-band inverse.
+            // The feedforward's flow-making stroke at the reference's pace (the plan's flow
+            // times ṡ, as the velocity term's reference is), plus the correction and the
+            // integral (in spool stroke), back through the smoothed dead-band inverse.
             let ff = k * volts[j];
-            let ff_flow = ff.signum() * (ff.abs() - band[j]).max(0.0);
+            let ff_flow = rate * ff.signum() * (ff.abs() - band[j]).max(0.0);
             let v = ff_flow + k * correction + y[ix::INTEGRAL + j];
             let x = v + band[j] * (v / g.deadband_width).tanh();
             let x_sat = x.clamp(-1.0, 1.0);
