@@ -84,6 +84,15 @@ impl Simulation {
         f.samples.get(i).copied()
     }
 
+    /// When the machine arrives at the last knot flying `plan` (its flight done, with any
+    /// feedback), if it does.
+    pub fn arrival_of(&self, plan: &Plan) -> Option<f64> {
+        match (&self.status, &self.flown) {
+            (SimulationStatus::Done(f), Some((p, _))) if std::ptr::eq(Arc::as_ptr(p), plan) => f.arrival_time_s,
+            _ => None,
+        }
+    }
+
     fn start(&mut self, plan: Arc<Plan>, machine: Arc<Machine>) {
         let feedback = self.feedback;
         let flying = plan.clone();

@@ -19,6 +19,7 @@ use super::fences::ActiveFences;
 use super::knots::TaughtPath;
 use super::planning::{ActivePlan, Planner};
 use super::playback::{MachinePose, PoseSource, start_pose};
+use super::simulation::Simulation;
 use super::{AppSystems, MachineRes, Notices};
 
 /// A recorded run has arrived when the end-effector is this close to the last knot (m): about
@@ -230,6 +231,9 @@ struct DriveContext<'w> {
     active: Res<'w, ActivePlan>,
     planner: Res<'w, Planner>,
     fences: Res<'w, ActiveFences>,
+    /// The dynamic twin's flight of the active plan: the optimum a run is scored against is
+    /// the plan as flown.
+    sim: Res<'w, Simulation>,
 }
 
 /// The chain for the payload and the circuit for the cross-over setting last driven with, kept
@@ -255,6 +259,7 @@ fn drive(
         active,
         planner,
         fences,
+        sim,
     } = context;
     let DriveCache { chain, circuit } = &mut *cache;
     if *mode != ControlMode::Teleop {
@@ -359,18 +364,24 @@ fn drive(
                     .plan
                     .as_ref()
                     .filter(|_| !active.is_stale(&path) && active.demo.is_none());
-                let optimum_s = current.map(|p| p.duration());
-                teleop.score = current.and_then(|p| {
-                    score(&teleop.run, &Optimum::of_plan(p), &ScoreOptions::default())
+                let optimum = current.map(|p| Optimum::of_plan(p).with_flown_arrival(sim.arrival_of(p)));
+                let optimum_s = optimum.as_ref().map(Optimum::target_time_s);
+                teleop.score = optimum.as_ref().and_then(|o| {
+                    score(&teleop.run, o, &ScoreOptions::default())
                         .map_err(|e| notices.push(format!("the run could not be scored: {e}")))
                         .ok()
                 });
-                notices.push(match optimum_s {
-                    Some(o) => format!(
+                notices.push(match (optimum_s, current) {
+                    (Some(o), Some(p)) if sim.arrival_of(p).is_some() => format!(
+                        "arrived in {operator_s:.2} s; the machine flies the optimum in {o:.2} s ({:+.0} %; planned {:.2} s)",
+                        (operator_s / o - 1.0) * 100.0,
+                        p.duration()
+                    ),
+                    (Some(o), _) => format!(
                         "arrived in {operator_s:.2} s; the planned optimum is {o:.2} s ({:+.0} %)",
                         (operator_s / o - 1.0) * 100.0
                     ),
-                    None => format!("arrived in {operator_s:.2} s; plan this path to compare with the optimum"),
+                    (None, _) => format!("arrived in {operator_s:.2} s; plan this path to compare with the optimum"),
                 });
                 teleop.recording = Recording::Done {
                     operator_s,

@@ -70,26 +70,50 @@ pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
         }
         SimulationStatus::Done(f) => {
             if let Some(s) = sim.sample_at(view.playback.t) {
-                let mm = s.deviation_m * 1e3;
+                let mm = s.contour_m * 1e3;
                 let color = if mm > DEVIATION_WARN_MM {
                     BAD
                 } else {
                     Color32::from_rgb(20, 120, 40)
                 };
                 ui.label(
-                    RichText::new(format!("deviation {mm:.0} mm at t = {:.2} s", s.t))
+                    RichText::new(format!("{mm:.0} mm off the path at t = {:.2} s", s.t))
                         .strong()
                         .size(16.0)
                         .color(color),
                 );
             }
+            ui.label(RichText::new(f.summary()).strong());
             ui.label(format!(
-                "max {:.0} mm, rms {:.0} mm, at the end {:.0} mm; highest pressure {:.1} MPa",
+                "off the path: max {:.0} mm, rms {:.0} mm; rests {:.0} mm from the last knot{}",
+                f.max_contour_m * 1e3,
+                f.rms_contour_m * 1e3,
+                f.end_error_m * 1e3,
+                f.arrival_time_s
+                    .map_or(" (never comes to rest there)".to_string(), |t| format!(
+                        ", arrives at {t:.2} s"
+                    ))
+            ))
+            .on_hover_text(
+                "Off the path: the grapple's distance to the planned path (not to where the plan is at \
+                 the same instant, which a machine that runs a little late would exaggerate)",
+            );
+            ui.label(format!(
+                "behind the plan's clock: max {:.0} mm, at its end {:.0} mm; swing overrun {:.1}°; highest pressure {:.1} MPa",
                 f.max_deviation_m * 1e3,
-                f.rms_deviation_m * 1e3,
                 f.end_deviation_m * 1e3,
+                f.swing_overrun_rad.to_degrees(),
                 mpa(f.max_pressure_pa)
             ));
+            if f.makeup_s > 0.0 || f.port_relief_s > 0.0 {
+                ui.label(
+                    RichText::new(format!(
+                        "make-up valves feed the braking actuators for {:.1} s; port reliefs open for {:.1} s",
+                        f.makeup_s, f.port_relief_s
+                    ))
+                    .small(),
+                );
+            }
             deviation_trace_ui(ui, f, view.playback.t);
         }
     }
@@ -134,6 +158,7 @@ pub(super) fn simulation_panel(ui: &mut egui::Ui, view: &View, out: &mut Out) {
 /// The grapple's deviation over the motion (mm), with the playback time marked.
 fn deviation_trace_ui(ui: &mut egui::Ui, f: &hydroplan_core::twin::Flight, t: f64) {
     let points: PlotPoints = f.samples.iter().map(|s| [s.t, s.deviation_m * 1e3]).collect();
+    let contour: PlotPoints = f.samples.iter().map(|s| [s.t, s.contour_m * 1e3]).collect();
     Plot::new("deviation")
         .height(110.0)
         .x_axis_label("t (s)")
@@ -142,7 +167,8 @@ fn deviation_trace_ui(ui: &mut egui::Ui, f: &hydroplan_core::twin::Flight, t: f6
         .allow_drag(false)
         .include_y(0.0)
         .show(ui, |p| {
-            p.line(Line::new("deviation", points).color(Color32::from_rgb(240, 115, 15)));
+            p.line(Line::new("behind the plan's clock", points).color(Color32::from_rgb(240, 115, 15)));
+            p.line(Line::new("off the path", contour).color(Color32::from_rgb(20, 120, 40)));
             p.vline(VLine::new("now", t).color(Color32::GRAY));
         });
 }

@@ -5,8 +5,12 @@
 use bevy_egui::egui::{self, Color32, RichText};
 
 use crate::app::planning::{PlanCommand, PlanStatus};
+use crate::app::simulation::SimulationStatus;
 
 use super::{BAD, Out, View, WARN};
+
+/// Colour of a plan the machine flies (arrives and rests at its last knot).
+const FLIES: Color32 = Color32::from_rgb(20, 120, 40);
 
 /// Plan / Cancel, the planner's status and the motion time, on one line.
 pub(super) fn top_bar_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
@@ -68,6 +72,7 @@ pub(super) fn top_bar_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
                         .strong()
                         .size(17.0),
                 );
+                flight_words_ui(ui, view);
                 if view.active.is_stale(&view.path) {
                     ui.colored_label(WARN, "path edited since this plan: press Plan");
                 }
@@ -82,6 +87,28 @@ pub(super) fn top_bar_ui(ui: &mut egui::Ui, view: &View, out: &mut Out) {
                 .on_hover_text(format!("Autosaved on every edit to {}", view.autosave.path.display()));
         }
     });
+}
+
+/// Whether the machine would fly the plan, in words, beside its motion time: the dynamic twin's
+/// flight of it (Simulation panel), while it flies, once flown, or why it could not be.
+fn flight_words_ui(ui: &mut egui::Ui, view: &View) {
+    match &view.sim.status {
+        SimulationStatus::Off => {}
+        SimulationStatus::Running => {
+            ui.label(RichText::new("flying it through the machine…").italics());
+        }
+        SimulationStatus::Done(f) => {
+            let flies = f.arrival_time_s.is_some();
+            ui.label(RichText::new(f.summary()).color(if flies { FLIES } else { BAD }))
+                .on_hover_text(
+                    "The dynamic twin flew this plan with its tracking controller: how far the grapple \
+                     strays from the planned path, and when it comes to rest at the last knot",
+                );
+        }
+        SimulationStatus::Failed(reason) => {
+            ui.colored_label(BAD, format!("cannot be flown: {reason}"));
+        }
+    }
 }
 
 /// What the planner is doing now: a progress bar while it runs, else its last outcome.

@@ -433,3 +433,46 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod continuity {
+    use crate::machine::Machine;
+
+    #[test]
+    fn the_margin_is_continuous_through_the_braking_switch() {
+        // Each joint's torque swept from driving to braking at fixed speeds, the others
+        // moving: the margin and the operating point move continuously (no jump larger than the
+        // sweep's step could make).
+        let h = Machine::bundled().unwrap().hydraulics;
+        let mut rnd = crate::test_support::lcg(3);
+        let mut worst = (0.0f64, String::new());
+        for case in 0..300 {
+            let pos = [0.0, -0.4 + rnd(), -2.5 + 1.8 * rnd()];
+            let vel = [0.8 * rnd() - 0.4, 0.5 * rnd() - 0.25, 0.8 * rnd() - 0.4];
+            let base = [8e4 * rnd() - 4e4, 4e5 * rnd() - 1e5, 2e5 * rnd() - 1.5e5];
+            let j = case % 3;
+            let span = [8e4, 4e5, 2e5][j];
+            let n = 2000;
+            let mut last: Option<f64> = None;
+            for i in 0..=n {
+                let mut t = base;
+                t[j] = -span + 2.0 * span * i as f64 / n as f64;
+                let m = h.solve_margin(&h.demands(&pos, &vel, &t), None).value;
+                if let Some(l) = last {
+                    let jump = (m - l).abs();
+                    if jump > worst.0 {
+                        worst = (
+                            jump,
+                            format!(
+                                "case {case} joint {j} torque {} pos {pos:?} vel {vel:?} base {base:?}: {l} -> {m}",
+                                t[j]
+                            ),
+                        );
+                    }
+                }
+                last = Some(m);
+            }
+        }
+        assert!(worst.0 < 0.05, "largest jump {}: {}", worst.0, worst.1);
+    }
+}

@@ -171,11 +171,15 @@ impl Hydraulics {
         .map(|r| self.usable(r))
     }
 
-    /// Whether the load can be held still: the first actuator (0 swing, 1 boom, 2 stick) whose
-    /// holding pressure p_hold in `d` (eqs. 2.3, 2.20) is above its relief setting, or `None`. No
-    /// time scaling helps such an actuator: holding takes that pressure at any speed.
+    /// Whether the load can be held still and moved: the first actuator (0 swing, 1 boom, 2
+    /// stick) whose holding pressure p_hold in `d` (eqs. 2.3, 2.20) is above its relief setting,
+    /// or `None`. No time scaling helps such an actuator: holding takes that pressure at any
+    /// speed, and moving it takes at least that from the pump, so a cylinder's port relief
+    /// counts only up to the main relief (both less the reserve).
     pub fn hold_violation(&self, d: &CircuitDemand) -> Option<OverRelief> {
-        let reliefs = self.reliefs();
+        let main = self.usable(self.main_relief);
+        let lines = self.reliefs();
+        let reliefs = [lines[0], lines[1].min(main), lines[2].min(main)];
         (0..3).find(|&a| d[a].p_hold > reliefs[a]).map(|a| OverRelief {
             actuator: a,
             pressure: d[a].p_hold,

@@ -38,9 +38,11 @@ fn a_motion_slowed_down_tracks_the_plan_ever_closer() {
         }
         last = f.max_deviation_m;
     }
-    // Four times slower, the grapple strays less than a third as far: the dynamic terms the
-    // steady-state model leaves out fall with the speed.
-    assert!(last < 0.3 * first, "{last} against {first}");
+    // Four times slower, the grapple strays less than half as far: the dynamic terms the
+    // steady-state model leaves out fall at least as the speed does (to a quarter), and what
+    // does not fall is the models' static difference at a crawl (the twin's swing drive losses
+    // fade out below a small speed, its orifices turn laminar at small drops).
+    assert!(last < 0.5 * first, "{last} against {first}");
 }
 
 #[test]

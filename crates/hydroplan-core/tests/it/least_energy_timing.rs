@@ -28,23 +28,32 @@ fn plan_energy_is_the_trapezoid_of_pump_power_and_driving_actuators_get_the_link
         hand += 0.5 * dt * (power(&w[0]) + power(&w[1]));
         fuel += 0.5 * dt * (m.engine.fuel_rate_g_per_s(power(&w[0])) + m.engine.fuel_rate_g_per_s(power(&w[1])));
     }
-    // Where an actuator drives its load (p_load > 0), its ports' p_in q_in − p_out q_out is the
-    // linkage's T θ̇ (eqs. 2.3, 2.20 in steady state). Where the load overruns, the steady-state
-    // model holds the inlet at tank pressure and the meter-out valve does not close the balance,
-    // so there the ports see less than the work the load gives back.
-    let mut resistive = 0;
+    // Every moving actuator's ports, p_in q_in − p_out q_out, carry the linkage's T θ̇ (eqs. 2.3,
+    // 2.20 in steady state): where it drives its load and, with the outlet braking, where the
+    // load overruns. The swing drive's mechanical efficiency η sits between: its ports carry
+    // T θ̇ / η driving and T θ̇ η braking.
+    let (mut driving, mut braking) = (0, 0);
+    let eta = m.hydraulics.swing.mechanical_efficiency;
     for x in s {
         let d = m.hydraulics.demands(&x.state.pos, &x.state.vel, &x.torque);
-        for a in (0..3).filter(|&a| d[a].moving && d[a].p_load > 0.0) {
+        for a in (0..3).filter(|&a| d[a].moving) {
             let v = &x.hydraulics.valves[a];
             let ports = v.p_in * d[a].q_in - v.p_out * d[a].q_out;
-            assert_relative_eq!(ports, x.torque[a] * x.state.vel[a], max_relative = 1e-6, epsilon = 1e-3);
-            resistive += 1;
+            let work = x.torque[a] * x.state.vel[a];
+            let drive = if a > 0 {
+                1.0
+            } else if work >= 0.0 {
+                1.0 / eta
+            } else {
+                eta
+            };
+            assert_relative_eq!(ports, work * drive, max_relative = 1e-6, epsilon = 1e-3);
+            if work >= 0.0 { driving += 1 } else { braking += 1 }
         }
     }
     assert!(
-        resistive > s.len() / 2,
-        "{resistive} resistive actuator samples of {}",
+        driving > s.len() / 2 && braking > 20,
+        "{driving} driving and {braking} braking actuator samples of {}",
         s.len()
     );
     assert_relative_eq!(e.energy_kj, hand / 1e3, max_relative = 1e-12);

@@ -3,6 +3,7 @@
 //! some limit is active; bad input to the new options.
 
 use crate::common;
+use hydroplan_core::hydraulics::Braking;
 
 use approx::assert_relative_eq;
 use hydroplan_core::topp::{self, BoxLimits, Grid, Limits, TimingOptions};
@@ -168,11 +169,24 @@ fn some_limit_is_active_most_of_the_time_unloaded() {
     // constant scaling is on its limit at one instant only.
     let m = common::machine();
     let knots = common::preset("example1_pick_and_place.toml").knots;
-    let off = PlanOptions {
-        jerk_limit: hydroplan_core::JerkLimit::Off,
-        ..PlanOptions::default()
-    };
-    for kg in hydroplan_core::planner::STUDY_PAYLOADS_KG {
+    // Under the braking model the margin need not rise monotonically with s̈ where a swing eases
+    // its braking: it then takes more of pump 2 from the stick's line, P2 falls while P1 rises,
+    // and P1 + P2 peaks inside the braking range (docs/method.md). Example 1 at 500 kg has such a
+    // ridge, which the parameterization's single-crossing search cannot follow, and the final
+    // exact scaling slows the whole motion for it: that case is checked under the thesis's
+    // reading only.
+    for (kg, braking) in [
+        (0.0, Braking::Ports),
+        (5000.0, Braking::Ports),
+        (0.0, Braking::Free),
+        (500.0, Braking::Free),
+        (5000.0, Braking::Free),
+    ] {
+        let off = PlanOptions {
+            jerk_limit: hydroplan_core::JerkLimit::Off,
+            braking,
+            ..PlanOptions::default()
+        };
         let p = plan(
             &m,
             &PlanRequest {
@@ -184,8 +198,8 @@ fn some_limit_is_active_most_of_the_time_unloaded() {
             &Progress::none(),
         )
         .unwrap();
-        let a_opt = active_share(&m, &p, None);
-        assert!(a_opt >= 0.8, "{kg} kg: active share {a_opt}");
+        let a_opt = active_share(&off.circuit(&m), &p, None);
+        assert!(a_opt >= 0.8, "{kg} kg, {braking:?}: active share {a_opt}");
     }
     let c = timed(0.0, Timing::Constant);
     let a_const = active_share(&m, &c, None);

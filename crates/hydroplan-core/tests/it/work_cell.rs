@@ -101,7 +101,7 @@ fn truck_loading_keeps_the_margin_at_every_sample_and_exports_it() {
     );
     // Exports: the clearance comes after the 29 columns before it (the grapple's velocity
     // after it), and JSON carries it by name.
-    assert_eq!(CSV_COLUMNS.len(), 36);
+    assert_eq!(CSV_COLUMNS.len(), 40);
     assert_eq!(CSV_COLUMNS[28], "tip_margin");
     assert_eq!(CSV_COLUMNS[29], "clearance_m");
     let mut csv = Vec::new();
