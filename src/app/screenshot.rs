@@ -1,4 +1,4 @@
-//! `--screenshot FILE [--at SECONDS]`: wait for the plan, show playback time `at` (in mouse mode;
+//! `--screenshot FILE [--at SECONDS]`: wait for the plan (and its flight), show playback time `at` (in mouse mode;
 //! teach and teleop are drawn live), let the renderer settle, save the window as a PNG and exit.
 
 use std::path::PathBuf;
@@ -11,6 +11,7 @@ use super::AppSystems;
 use super::controller::ControlMode;
 use super::planning::{PlanStatus, Planner};
 use super::playback::PlaybackCommand;
+use super::simulation::{Simulation, SimulationStatus};
 
 /// Frames rendered after the seek before capturing (pipelines compile, egui lays out twice).
 const SETTLE_FRAMES: u32 = 20;
@@ -120,6 +121,7 @@ fn drive(
     mut commands: Commands,
     mut job: ResMut<Job>,
     planner: Res<Planner>,
+    sim: Res<Simulation>,
     mode: Res<ControlMode>,
     mut play: MessageWriter<PlaybackCommand>,
     mut exit: MessageWriter<AppExit>,
@@ -129,7 +131,9 @@ fn drive(
     let seek = *mode == ControlMode::Mouse;
     match job.phase {
         Phase::WaitPlan => {
-            let done = !planner.is_running() && job.frames > 2;
+            // The plan, and the twin's flight of it (shown beside its motion time).
+            let flying = matches!(sim.status, SimulationStatus::Running);
+            let done = !planner.is_running() && !flying && job.frames > 2;
             if done {
                 if let PlanStatus::Failed(e) = &planner.status {
                     warn!("planning failed, the screenshot shows the error: {e}");

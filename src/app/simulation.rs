@@ -170,9 +170,8 @@ fn poll_flight(mut sim: ResMut<Simulation>, mut notices: ResMut<Notices>) {
     sim.status = match outcome {
         Ok(f) => {
             notices.push(format!(
-                "simulated: the grapple strays up to {:.0} mm ({:.0} mm at the end), {:.0} kJ",
-                f.max_deviation_m * 1e3,
-                f.end_deviation_m * 1e3,
+                "flown through the machine: {}; {:.0} kJ",
+                f.summary(),
                 f.energy.pump_work_j / 1e3
             ));
             SimulationStatus::Done(Arc::new(f))

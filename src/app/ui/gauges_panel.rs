@@ -170,9 +170,9 @@ pub(super) fn braking_ui(ui: &mut egui::Ui, hyd: &hydroplan_core::hydraulics::Hy
             ui.add(
                 egui::ProgressBar::new(share as f32)
                     .fill(if share > 0.95 { BAD } else { joint_color(j) })
-                    .text(format!("{:.1} of {:.1} MPa", mpa(v.p_out), mpa(reliefs[j])))
-                    .desired_width(220.0),
+                    .desired_width(120.0),
             );
+            ui.label(format!("{:.1} of {:.1} MPa", mpa(v.p_out), mpa(reliefs[j])));
         });
     }
     let makeup: f64 = s.hydraulics.valves.iter().map(|v| v.q_makeup).sum();

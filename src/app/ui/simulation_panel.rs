@@ -166,6 +166,7 @@ fn deviation_trace_ui(ui: &mut egui::Ui, f: &hydroplan_core::twin::Flight, t: f6
         .allow_scroll(false)
         .allow_drag(false)
         .include_y(0.0)
+        .legend(super::plots::legend())
         .show(ui, |p| {
             p.line(Line::new("behind the plan's clock", points).color(Color32::from_rgb(240, 115, 15)));
             p.line(Line::new("off the path", contour).color(Color32::from_rgb(20, 120, 40)));
