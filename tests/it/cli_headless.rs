@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::common::{self, Scratch, bin, example1, ok, preset};
+use crate::common::{self, Scratch, bin, example1, ok, preset, refused};
 
 const COLUMNS: &str = "t_s,swing_deg,boom_deg,stick_deg,swing_vel_deg_s,boom_vel_deg_s,stick_vel_deg_s,swing_acc_deg_s2,boom_acc_deg_s2,stick_acc_deg_s2,swing_torque_nm,boom_torque_nm,stick_torque_nm,x_m,y_m,z_m,q_swing_lpm,q_boom_lpm,q_stick_lpm,q_pump_lpm,p1_mpa,p2_mpa,spool_swing,spool_boom,spool_stick,k1,k2,k,tip_margin,clearance_m,x_vel_m_s,y_vel_m_s,z_vel_m_s,swing_voltage_v,boom_voltage_v,stick_voltage_v,swing_out_mpa,boom_out_mpa,stick_out_mpa,makeup_lpm";
 
@@ -1448,4 +1448,44 @@ fn replay_flies_a_scripted_teleop_run_and_stores_its_score_card() {
     // The run's time is the 40 driven frames and the coast to rest, within a frame or two.
     let driven = (40 + coast) as f64 * frame;
     assert!((time - driven).abs() <= 3.0 * frame, "{time} s against {driven} s");
+}
+
+#[test]
+fn bad_reserves_are_refused_naming_the_flag_and_the_braking_is_reported() {
+    // A reserve outside 0 ≤ f < 0.5 (or no number) is refused by every command that takes it,
+    // naming --reserve, before anything is planned.
+    for args in [
+        &["plan", "example1_pick_and_place", "--reserve", "0.5"][..],
+        &["plan", "example1_pick_and_place", "--reserve", "-0.1"],
+        &["simulate", "example1_pick_and_place", "--reserve", "half"],
+        &["route", "walled_cell", "--reserve", "0.9"],
+        &["study", "reserve", "example1_pick_and_place", "--reserve", "0,0.6"],
+    ] {
+        let out = bin().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = refused(&out);
+        assert!(
+            err.contains("--reserve") && err.contains("below 0.5"),
+            "{args:?}: {err}"
+        );
+    }
+    // The plan's JSON says how it braked and what it held back.
+    let s = Scratch::new("braking-json");
+    let json = s.join("p.json");
+    ok(&bin()
+        .args([
+            "plan",
+            "example1_pick_and_place",
+            "--braking",
+            "free",
+            "--reserve",
+            "0.05",
+            "--json",
+        ])
+        .arg(&json)
+        .output()
+        .unwrap());
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["braking"], "free");
+    assert_eq!(v["reserve"], 0.05);
 }

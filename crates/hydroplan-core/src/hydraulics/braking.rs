@@ -121,17 +121,6 @@ pub(crate) fn solve_inlet(floor: f64, top: f64, g: impl Fn(f64) -> f64) -> f64 {
 }
 
 impl Valve {
-    /// Whether the thesis's clamp acts at spool x: the force balance (3.21) with the outlet's
-    /// back-pressure P_tank + (Q_out / k a_o(x))² (3.20) puts the inlet below tank pressure.
-    pub fn overruns_at(&self, d: &Demand, x: f64, k: f64, p_tank: f64) -> bool {
-        if !d.moving || d.q_out <= 0.0 {
-            return false;
-        }
-        let ao = self.outlet.eval(x);
-        let p_out = p_tank + (d.q_out / (k * ao)).powi(2);
-        d.p_load + d.area_ratio * p_out < p_tank
-    }
-
     /// x*: the spool at which the outlet alone holds the load at the desired velocity with the
     /// inlet at `p_in` (3.20, 3.21): a_o(x*) = Q_out / (k √(P_out − P_tank)), P_out =
     /// (P_in − P_load) / (A_o / A_i). `None` where that needs no outlet back-pressure (the load
@@ -231,9 +220,10 @@ impl Valve {
         at(p_in).or(Some(top))
     }
 
-    /// The valve's state under `braking`: [`Valve::solve_near`]'s x_fb where the clamp does not
-    /// act there, else the braking state at x* ([`Valve::braking_state`]); a supply short of
-    /// the actuator's inflow saturates the spool only where the load does not overrun.
+    /// The valve's state under `braking`: x = min(x_fb, x*), [`Valve::solve_near`]'s x_fb where
+    /// the thesis's clamp would not act there, else the braking state at x*
+    /// ([`Valve::braking_state`]); a supply short of the actuator's inflow saturates the spool
+    /// only where the load does not overrun.
     #[allow(clippy::too_many_arguments)]
     pub fn solve_with(
         &self,
@@ -249,16 +239,22 @@ impl Valve {
         if braking == Braking::Ports
             && d.moving
             && d.q_in > 0.0
-            && q_supply <= d.q_in * (1.0 + 1e-12)
-            && let Some(st) = self.braking_state(d, q_supply, p_down, k, p_tank, makeup)
+            && let Some(x) = self.braking_spool(d, p_tank, k, p_tank)
         {
-            return st;
+            // The clamp acts at x_fb exactly where x_fb > x*: at x* (the inlet at tank pressure)
+            // the supply pressure the actuator side needs, A(x*), is still above the one the
+            // open centre needs to pass the rest, B(x*) (Valve::solve's A − B falls through its
+            // root once). A supply short of the inflow brakes whatever the centre.
+            let short = q_supply <= d.q_in * (1.0 + 1e-12);
+            let a = p_tank + (d.q_in / (k * self.inlet.eval(x))).powi(2);
+            let b = p_down + ((q_supply - d.q_in) / (k * self.bypass.eval(x))).powi(2);
+            if (short || a > b)
+                && let Some(st) = self.braking_state(d, q_supply, p_down, k, p_tank, makeup)
+            {
+                return st;
+            }
         }
-        let fb = self.solve_near(d, q_supply, p_down, k, p_tank, guess);
-        if braking == Braking::Free || !self.overruns_at(d, fb.spool, k, p_tank) {
-            return fb;
-        }
-        self.braking_state(d, q_supply, p_down, k, p_tank, makeup).unwrap_or(fb)
+        self.solve_near(d, q_supply, p_down, k, p_tank, guess)
     }
 }
 

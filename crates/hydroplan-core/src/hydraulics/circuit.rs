@@ -27,6 +27,9 @@ const RECEIVED_FLOW_TOL: f64 = 1e-15;
 /// solve (m³/s; 1e-12 of a pump flow).
 const SPLIT_TOL: f64 = 1e-15;
 
+/// Most secant steps of that coupled solve before it falls back on Brent.
+const SPLIT_SECANT_STEPS: usize = 12;
+
 /// The feasibility margin of one instant and the spools its solve found
 /// ([`Hydraulics::solve_margin`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -212,14 +215,31 @@ impl Hydraulics {
             (self.valve_solve(0, &d[0], q, stick.p_supply, swing.spool), stick)
         };
         let pumped = |s: &ValveState| swing_in - s.q_makeup;
-        let f = |q_p: f64| pumped(&at(q_p).0) - q_p;
-        // f(Q_sw) is the first solve's, < 0 (the swing brakes there); f(0) ≥ 0.
+        // f(q_p) = pumped(q_p) − q_p falls with q_p: < 0 at Q_sw (the first solve's, the swing
+        // brakes there), ≥ 0 at 0. Secant steps from Q_sw and the first solve's pump-fed share,
+        // which lies near the root (the stick's supply pressure moves the swing's share little);
+        // Brent on [0, Q_sw] where a step leaves that bracket.
         let hi = swing_in.min(q);
-        let f0 = f(0.0);
-        if !(f0 > 0.0) {
+        let (mut x0, mut f0) = (hi, pumped(&swing) - hi);
+        let mut x1 = pumped(&swing).clamp(0.0, hi);
+        for _ in 0..SPLIT_SECANT_STEPS {
+            let state = at(x1);
+            let f1 = pumped(&state.0) - x1;
+            if f1.abs() <= SPLIT_TOL || (x1 - x0).abs() <= SPLIT_TOL {
+                return state;
+            }
+            let next = x1 - f1 * (x1 - x0) / (f1 - f0);
+            if !(next >= 0.0 && next <= hi) {
+                break;
+            }
+            (x0, f0, x1) = (x1, f1, next);
+        }
+        let f = |q_p: f64| pumped(&at(q_p).0) - q_p;
+        let f_lo = f(0.0);
+        if !(f_lo > 0.0) {
             return at(0.0);
         }
-        let q_p = brent_from(0.0, f0, hi, pumped(&swing) - hi, f, SPLIT_TOL, 0.0).unwrap_or(hi);
+        let q_p = brent_from(0.0, f_lo, hi, pumped(&swing) - hi, f, SPLIT_TOL, 0.0).unwrap_or(hi);
         at(q_p)
     }
 

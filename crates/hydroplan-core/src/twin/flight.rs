@@ -39,7 +39,7 @@ pub enum Feedback {
     None,
     /// The open-loop voltages plus a PI correction on each joint's angle error.
     Pi,
-    /// The tracking controller ([`super::track`]): the open-loop voltages as feedforward plus
+    /// The tracking controller (`twin/track.rs`): the open-loop voltages as feedforward plus
     /// feedback on the joints' angles, velocities and hydraulic torques, measured with a delay,
     /// the reference's clock slowed while the grapple lags.
     #[default]
