@@ -913,6 +913,9 @@ fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
         .plan_energy
         .expect("the plan's energy");
     assert_eq!(shown, hydroplan_core::energy::plan_energy(&machine, &plan));
+    // The twin is on by default and flies every plan; switched off, it stops.
+    assert!(app.world().resource::<Simulation>().enabled);
+    send(&mut app, SimulationCommand::SetEnabled(false));
     assert!(matches!(
         app.world().resource::<Simulation>().status,
         SimulationStatus::Off
@@ -927,8 +930,8 @@ fn simulate_flies_the_plan_shown_and_its_energy_is_the_cores() {
     let SimulationStatus::Done(flight) = app.world().resource::<Simulation>().status.clone() else {
         panic!("the flight failed: {:?}", app.world().resource::<Simulation>().status)
     };
-    // The same flight the core gives for that plan.
-    let direct = hydroplan_core::twin::fly(&machine, &plan, hydroplan_core::twin::Feedback::None).unwrap();
+    // The same flight the core gives for that plan, with the tracking controller (the default).
+    let direct = hydroplan_core::twin::fly(&machine, &plan, hydroplan_core::twin::Feedback::Track).unwrap();
     assert_eq!(flight.samples.len(), direct.samples.len());
     assert_relative_eq!(flight.max_deviation_m, direct.max_deviation_m, max_relative = 1e-12);
     assert_relative_eq!(flight.motion_time_s, plan.duration(), max_relative = 1e-12);

@@ -22,6 +22,7 @@ use hydroplan::app::gauges::Gauges;
 use hydroplan::app::knots::{EditOutcome, PathEdit, TaughtPath};
 use hydroplan::app::planning::{ActivePlan, PlanCommand, PlanStatus, Planner};
 use hydroplan::app::playback::{MachinePose, PlaybackCommand};
+use hydroplan::app::simulation::{Simulation, SimulationStatus};
 use hydroplan::app::teach::{FINE_SPEED_M_S, Teach};
 use hydroplan::app::teleop::{Recording, Teleop, TeleopCommand, substeps};
 use hydroplan::app::trainee::{TraineeCommand, TraineeRecords};
@@ -429,7 +430,24 @@ fn a_recorded_teleop_run_is_timed_and_compared_with_the_optimum() {
         std::thread::sleep(Duration::from_millis(5));
         app.update();
     }
-    let optimum = app.world().resource::<ActivePlan>().plan.as_ref().unwrap().duration();
+    // The twin flies every plan: the run is scored against the plan as the machine flies it.
+    while !matches!(
+        app.world().resource::<Simulation>().status,
+        SimulationStatus::Done(_) | SimulationStatus::Failed(_)
+    ) {
+        frames += 1;
+        assert!(frames < 8000, "the flight did not finish");
+        std::thread::sleep(Duration::from_millis(5));
+        app.update();
+    }
+    let optimum = {
+        let plan = app.world().resource::<ActivePlan>().plan.clone().unwrap();
+        // Where the flight never comes to rest at the last knot, the plan's own time.
+        app.world()
+            .resource::<Simulation>()
+            .arrival_of(&plan)
+            .unwrap_or(plan.duration())
+    };
     let pad = connect(&mut app);
     send(&mut app, TraineeCommand::SignIn("Ada".into()));
     send(&mut app, SetMode(ControlMode::Teleop));

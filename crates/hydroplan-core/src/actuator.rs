@@ -1,6 +1,10 @@
 //! Actuators: the cylinder–linkage geometry X(θ), J(θ) of eqs. (2.5)–(2.8), force F = T/J (2.3),
 //! desired flow Q_d = θ̇ J A (2.25), and the swing motor of eqs. (2.18)–(2.21).
 
+/// Joint speed below which an actuator counts as still (rad/s): the rounding of a state at rest
+/// (a spline's velocity at its end reads 1e-16, not 0), far below any speed a valve meters.
+pub const STILL_BELOW_RAD_S: f64 = 1e-12;
+
 /// What an actuator asks of its valve at one instant: flows and the pressure its load needs.
 ///
 /// Inlet/outlet follow the direction of motion: a cylinder extending takes oil on the cap side
@@ -103,7 +107,7 @@ impl Cylinder {
         } else {
             -force / self.area_rod
         } + p_tank;
-        let moving = x_dot != 0.0;
+        let moving = theta_dot.abs() > STILL_BELOW_RAD_S;
         if x_dot >= 0.0 {
             Demand {
                 q_in: x_dot * self.area_cap,
@@ -171,7 +175,7 @@ impl SwingMotor {
             q_out: q,
             p_load: self.pressure_rise(dir, torque),
             area_ratio: 1.0,
-            moving: theta_dot != 0.0,
+            moving: theta_dot.abs() > STILL_BELOW_RAD_S,
             p_hold: self.pressure_rise(1.0, torque.abs()) + p_tank,
         }
     }

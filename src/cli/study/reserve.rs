@@ -50,23 +50,28 @@ pub(super) fn study_reserve_cmd(files: &Files, a: &ReserveStudyArgs) -> Result<(
         "max contour mm",
         "end error mm"
     )?;
-    let zero = rows.iter().find(|r| r.reserve == 0.0).map(|r| r.motion_time_s);
+    let zero = rows.iter().find(|r| r.reserve == 0.0).and_then(|r| r.motion_time_s);
     for r in &rows {
+        let (Some(motion), Some(contour), Some(end)) = (r.motion_time_s, r.max_contour_mm, r.end_error_mm) else {
+            outln!(
+                "{:>8.3} | cannot be planned: {}",
+                r.reserve,
+                r.error.as_deref().unwrap_or("no plan")
+            )?;
+            continue;
+        };
         let (arrival, late) = match r.arrival_time_s {
-            Some(t) => (
-                format!("{t:.3}"),
-                format!("{:+.1} %", 100.0 * (t / r.motion_time_s - 1.0)),
-            ),
+            Some(t) => (format!("{t:.3}"), format!("{:+.1} %", 100.0 * (t / motion - 1.0))),
             None => ("never".to_string(), "-".to_string()),
         };
         outln!(
             "{:>8.3} | {:>13.3} | {:>14} | {:>8} | {:>18.1} | {:>12.1}",
             r.reserve,
-            r.motion_time_s,
+            motion,
             arrival,
             late,
-            r.max_contour_mm,
-            r.end_error_mm
+            contour,
+            end
         )?;
     }
     if let Some(t0) = zero {

@@ -114,6 +114,12 @@ fn start_of(req: &PlanRequest) -> Start<'_> {
 fn plan_path(machine: &Machine, req: &PlanRequest, start: Start, progress: &Progress) -> Result<Plan> {
     let started = Instant::now();
     let machine = &*req.options.circuit(machine);
+    tracing::debug!(
+        braking = req.options.braking.name(),
+        reserve = req.options.reserve,
+        crossover = machine.hydraulics.crossover_on(),
+        "planning on the circuit the options ask"
+    );
     let input = validate_input(machine, req, start.given())?;
     let found = find_intervals(&input, start, progress)?;
     let mut timed = time_motion(&input, &found.searched, progress)?;

@@ -88,7 +88,10 @@ fn the_swing_port_relief_binds_on_a_fast_swing_stop() {
     let peak = max_outlet(&ports, 0);
     assert!(peak <= relief * (1.0 + 1e-9), "swing outlet {peak} above the relief");
     assert!(peak >= 0.99 * relief, "the relief should bind: peak {peak}");
-    assert!(braking_needed(&ports, 0) <= relief * (1.0 + 1e-9));
+    // The braking asked with the inlet at tank pressure exceeds the outlet's by at most the
+    // make-up's drop below tank, P_tank − P_vapour.
+    let makeup_drop = m.hydraulics.p_tank - m.hydraulics.makeup.p_vapour;
+    assert!(braking_needed(&ports, 0) <= relief + makeup_drop);
 }
 
 #[test]
