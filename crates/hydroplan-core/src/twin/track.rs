@@ -71,6 +71,11 @@ pub(super) fn hydraulic_torques(h: &Hydraulics, theta: &Joints, omega_swing: f64
     ]
 }
 
+/// At rest past the plan's end, the dead-band inverse's width as a share of the moving one's:
+/// a numerical choice of the controller, chosen on the model like the width itself (narrower
+/// hunts across the band with the measurement delay).
+const HOLD_WIDTH_SHARE: f64 = 0.6;
+
 /// The measured signals the controller reads: angles, velocities, hydraulic torques.
 fn measured(h: &Hydraulics, y: &[f64]) -> [f64; 9] {
     let theta: Joints = std::array::from_fn(|j| y[ix::THETA + j]);
@@ -151,7 +156,11 @@ impl Tracker<'_> {
             let ff = k * volts[j];
             let ff_flow = rate * ff.signum() * (ff.abs() - band[j]).max(0.0);
             let v = ff_flow + k * correction + y[ix::INTEGRAL + j];
-            let x = v + band[j] * (v / g.deadband_width).tanh();
+            // Past the plan's end (the clock stopped) the inverse narrows towards a step, so that
+            // the small corrections that hold the grapple at its last knot leave the dead band
+            // at once rather than creeping through its smoothed edge.
+            let width = g.deadband_width * rate.max(HOLD_WIDTH_SHARE);
+            let x = v + band[j] * (v / width).tanh();
             let x_sat = x.clamp(-1.0, 1.0);
             dy[ix::INTEGRAL + j] = k * g.ki[j] * e + (x_sat - x) / g.anti_windup_s;
             targets[j] = x_sat;
