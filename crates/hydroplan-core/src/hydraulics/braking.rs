@@ -75,14 +75,18 @@ impl MakeUp {
 /// The smallest x in [0, 1] at which a non-decreasing table reaches `a` (its first crossing),
 /// or `None` where it stays below `a`.
 fn first_reaching(table: &super::Table, a: f64) -> Option<f64> {
-    let points: Vec<(f64, f64)> = table.points().collect();
-    if a <= points[0].1 {
-        return Some(points[0].0.max(0.0));
+    let mut points = table.points();
+    let (mut x0, mut y0) = points.next()?;
+    if a <= y0 {
+        return Some(x0.max(0.0));
     }
-    points.windows(2).find_map(|w| {
-        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-        (y1 >= a && y1 > y0).then(|| (x0 + (a - y0) / (y1 - y0) * (x1 - x0)).clamp(0.0, 1.0))
-    })
+    for (x1, y1) in points {
+        if y1 >= a && y1 > y0 {
+            return Some((x0 + (a - y0) / (y1 - y0) * (x1 - x0)).clamp(0.0, 1.0));
+        }
+        (x0, y0) = (x1, y1);
+    }
+    None
 }
 
 /// Most secant steps of [`solve_inlet`] before it falls back on bisection-safe Brent.
@@ -191,7 +195,6 @@ impl Valve {
         p_tank: f64,
         makeup: &MakeUp,
     ) -> Option<ValveState> {
-        self.braking_spool(d, p_tank, k, p_tank)?;
         let at = |p_in: f64| -> Option<ValveState> {
             let x = self.braking_spool(d, p_in, k, p_tank)?;
             let (ai, ae) = (self.inlet.eval(x), self.bypass.eval(x));

@@ -61,14 +61,16 @@ pub struct ForwardState {
 }
 
 impl Hydraulics {
-    /// The three valves' states once the forward solve has found the inflows `q_in` and the
-    /// supply and downstream pressures of each valve (Pa): outlet pressure from the return flow,
+    /// The three valves' states once the forward solve has found the inflows `q_in`, the parts
+    /// `fed` of them the supply feeds (the rest the make-up's), and the supply and downstream
+    /// pressures of each valve (Pa): outlet pressure from the return flow,
     /// inlet pressure from the load (eq. 2.3/2.7), open-centre bypass flow.
     fn valve_states(
         &self,
         unit: &CircuitDemand,
         x: [f64; 3],
         q_in: [f64; 3],
+        fed: [f64; 3],
         supply: [f64; 3],
         down: [f64; 3],
     ) -> [ValveState; 3] {
@@ -90,7 +92,7 @@ impl Hydraulics {
                 },
                 p_out: if q_in[i] > 0.0 { p_out } else { pt },
                 q_bypass: k * self.valves[i].bypass.eval(x[i]) * (supply[i] - down[i]).max(0.0).sqrt(),
-                q_makeup: q_in[i] - self.valves[i].fed(&unit[i], x[i], supply[i], k, pt, self.ports()),
+                q_makeup: q_in[i] - fed[i],
             }
         })
     }
@@ -166,9 +168,11 @@ impl Hydraulics {
         );
         let (p1, (p2, p)) = (line1(q), line2(q));
         let supply = [p2, p1, p];
-        let q_in = std::array::from_fn(|i| self.valves[i].inflow(&unit[i], x[i], supply[i], k, pt, self.ports()));
+        let split: [(f64, f64); 3] =
+            std::array::from_fn(|i| self.valves[i].inflow_split(&unit[i], x[i], supply[i], k, pt, self.ports()));
+        let (q_in, fed) = (split.map(|s| s.0), split.map(|s| s.1));
         let down = [p, pt, pt];
-        let valves = self.valve_states(unit, x, q_in, supply, down);
+        let valves = self.valve_states(unit, x, q_in, fed, supply, down);
         ForwardState {
             joint_velocity: joint_velocities(spools, unit, q_in),
             q_in,
@@ -342,9 +346,11 @@ impl Hydraulics {
         );
         let p = nodes(q);
         let supply = [p[2], p[0], p[3]];
-        let q_in = std::array::from_fn(|i| self.valves[i].inflow(&unit[i], x[i], supply[i], k, pt, self.ports()));
+        let split: [(f64, f64); 3] =
+            std::array::from_fn(|i| self.valves[i].inflow_split(&unit[i], x[i], supply[i], k, pt, self.ports()));
+        let (q_in, fed) = (split.map(|s| s.0), split.map(|s| s.1));
         let down = [p[3], p[1], p[4]];
-        let valves = self.valve_states(unit, x, q_in, supply, down);
+        let valves = self.valve_states(unit, x, q_in, fed, supply, down);
         let to = [orifice(xb_in, p[4], p[0]), orifice(xs_in, p[1], p[3])];
         let xo_state = |i: usize, supply: f64, into: f64, centre: f64| ValveState {
             spool: y[i],

@@ -514,11 +514,6 @@ impl Valve {
         at(super::braking::solve_inlet(floor, p_tank, g))
     }
 
-    /// [`Valve::inflow_split`]'s actuator inflow.
-    pub(super) fn inflow(&self, unit: &Demand, x: f64, p_s: f64, k: f64, p_tank: f64, makeup: Option<&MakeUp>) -> f64 {
-        self.inflow_split(unit, x, p_s, k, p_tank, makeup).0
-    }
-
     /// [`Valve::inflow_split`]'s supply-fed inflow: what the valve takes from its supply for the actuator.
     pub(super) fn fed(&self, unit: &Demand, x: f64, p_s: f64, k: f64, p_tank: f64, makeup: Option<&MakeUp>) -> f64 {
         self.inflow_split(unit, x, p_s, k, p_tank, makeup).1

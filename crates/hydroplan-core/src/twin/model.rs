@@ -291,16 +291,14 @@ impl Model<'_> {
             inflow[CHAMBER + 3 + 2 * c] += cy.area_rod * x_dot[c + 1];
         }
         let swing_hydraulic = nd * (p[CHAMBER] - p[CHAMBER + 1]);
-        let swing_drive = swing_drive_torque(h, swing_hydraulic, omega[0]);
-        let mut torque = [swing_drive - d.damping[0] * omega[0], 0.0, 0.0];
-        for (c, cy) in cyl.iter().enumerate() {
-            let force = p[CHAMBER + 2 + 2 * c] * cy.area_cap
-                - p[CHAMBER + 3 + 2 * c] * cy.area_rod
-                - d.damping[c + 1] * x_dot[c + 1];
-            torque[c + 1] = jac[c + 1] * force; // eq. (2.3)
-        }
-        heat[super::EnergyTerm::Damping as usize] = (0..3).map(|j| d.damping[j] * x_dot[j] * x_dot[j]).sum::<f64>()
-            + (swing_hydraulic - swing_drive) * omega[0];
+        let drive = actuator_torques(h, [jac[1], jac[2]], omega[0], &p[CHAMBER..]);
+        // Less the viscous damping of eq. (2.15), at the cab and along each cylinder (eq. 2.3).
+        let torque: Joints = std::array::from_fn(|j| {
+            let arm = if j == 0 { 1.0 } else { jac[j] };
+            drive[j] - arm * d.damping[j] * x_dot[j]
+        });
+        heat[super::EnergyTerm::Damping as usize] =
+            (0..3).map(|j| d.damping[j] * x_dot[j] * x_dot[j]).sum::<f64>() + (swing_hydraulic - drive[0]) * omega[0];
 
         // Pressures, eq. (2.11): P' = (Q − X' A) / C; the passages past the boom and stick valves
         // only exist with the cross-overs.
@@ -372,6 +370,22 @@ pub(super) fn relief_settings(h: &Hydraulics) -> [f64; ix::PRESSURES] {
         i if i == CHAMBER + 4 || i == CHAMBER + 5 => h.stick.port_relief,
         _ => h.main_relief,
     })
+}
+
+/// The torque the actuators' port pressures put on each joint (N m): the swing drive's on the cab
+/// from n D_m (p_A − p_B) (eq. 2.20 through [`swing_drive_torque`] at swing speed `omega_swing`),
+/// each cylinder's J(θ) (p_cap A_cap − p_rod A_rod) (eqs. 2.3, 2.8) with the boom's and stick's
+/// J in `jacobians`; `chambers` the six port pressures, swing A first.
+pub(super) fn actuator_torques(h: &Hydraulics, jacobians: [f64; 2], omega_swing: f64, chambers: &[f64]) -> Joints {
+    let nd = h.swing.displacement * h.swing.gear_ratio;
+    let force = |c: usize, cy: &crate::actuator::Cylinder| {
+        chambers[2 + 2 * c] * cy.area_cap - chambers[3 + 2 * c] * cy.area_rod
+    };
+    [
+        swing_drive_torque(h, nd * (chambers[0] - chambers[1]), omega_swing),
+        jacobians[0] * force(0, &h.boom),
+        jacobians[1] * force(1, &h.stick),
+    ]
 }
 
 /// The torque the swing drive puts on the cab from the motor's hydraulic torque n D_m ΔP at

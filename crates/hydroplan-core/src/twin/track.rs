@@ -56,21 +56,6 @@ pub(super) fn dead_bands(h: &Hydraulics) -> [f64; 3] {
     })
 }
 
-/// The hydraulic torque on each joint from the actuator port pressures (N m): the swing drive's
-/// on the cab from n D_m (p_A − p_B) (eq. 2.20 through its mechanical efficiency at swing speed
-/// `omega_swing`), each cylinder's J(θ) (p_cap A_cap − p_rod A_rod) (eqs. 2.3, 2.8).
-pub(super) fn hydraulic_torques(h: &Hydraulics, theta: &Joints, omega_swing: f64, chambers: &[f64]) -> Joints {
-    let nd = h.swing.displacement * h.swing.gear_ratio;
-    let force = |c: usize, cy: &crate::actuator::Cylinder| {
-        chambers[2 + 2 * c] * cy.area_cap - chambers[3 + 2 * c] * cy.area_rod
-    };
-    [
-        super::model::swing_drive_torque(h, nd * (chambers[0] - chambers[1]), omega_swing),
-        h.boom.jacobian(theta[1]) * force(0, &h.boom),
-        h.stick.jacobian(theta[2]) * force(1, &h.stick),
-    ]
-}
-
 /// At rest past the plan's end, the dead-band inverse's width as a share of the moving one's:
 /// a numerical choice of the controller, chosen on the model like the width itself (narrower
 /// hunts across the band with the measurement delay).
@@ -80,7 +65,8 @@ const HOLD_WIDTH_SHARE: f64 = 0.6;
 fn measured(h: &Hydraulics, y: &[f64]) -> [f64; 9] {
     let theta: Joints = std::array::from_fn(|j| y[ix::THETA + j]);
     let chambers: Vec<f64> = (0..6).map(|c| y[ix::PRESSURE + ix::PRESSURES - 6 + c]).collect();
-    let torque = hydraulic_torques(h, &theta, y[ix::OMEGA], &chambers);
+    let jacobians = [h.boom.jacobian(theta[1]), h.stick.jacobian(theta[2])];
+    let torque = super::model::actuator_torques(h, jacobians, y[ix::OMEGA], &chambers);
     std::array::from_fn(|i| match i {
         0..3 => theta[i],
         3..6 => y[ix::OMEGA + i - 3],
